@@ -7,12 +7,13 @@ hold), and the constraint lower(t) < e1(t) < upper(t) is checked after EVERY pla
 """
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ppts_teleop.core.closed_loop import ClosedLoop, STOP
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.sim_hardware import check_substeps, SimHardware
 
 __all__ = ['SimResult', 'simulate']
 
@@ -85,20 +86,26 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
     """Run the closed loop from the plant's current state and time to t_end (s).
 
     controller: ``.reset(t0)``, ``.step(t, x1, x2, ref) -> ControlStep`` (needs ``.tau``; other
-    fields recorded when present).  reference_fn(t) -> Reference.  trigger: EventTrigger or None
+    fields recorded when present).  plant: a Plant or a SimHardware around one.
+    reference_fn(t) -> Reference.  trigger: EventTrigger or None
     (every sample fires).  constraint: BiasTransformation for the per-plant-step check (None:
     no check).  feedback_delay_steps: the controller at t_k sees the state of t_{k-d}.
     on_step(k, t, ctrl_step, u): optional callback (for instrumentation).  x1d_fn(ts): optional
     vectorised desired positions (len(ts), n) for the per-plant-step check (speed only; default
     evaluates reference_fn at every plant step).
     """
-    n_sub = int(round(dt_control / plant.dt))
-    if n_sub < 1 or abs(n_sub * plant.dt - dt_control) > 1e-9 * dt_control:
-        raise ConfigError(f'dt_control {dt_control} must be a multiple of dt_plant {plant.dt}')
+    hardware = plant if isinstance(plant, SimHardware) else SimHardware(plant, origin=0.0)
+    plant = hardware.plant
+    try:
+        check_substeps(dt_control, plant.dt)
+    except ConfigError:
+        raise ConfigError(f'dt_control {dt_control} must be a multiple of dt_plant '
+                          f'{plant.dt}') from None
     if feedback_delay_steps < 0:
         raise ConfigError('feedback_delay_steps must be >= 0')
     t0 = plant.t if t0 is None else float(t0)
     plant.t = t0
+    hardware.origin = 0.0
     n_steps = int(math.floor((t_end - t0) / dt_control + 1e-9)) + 1
     n = plant.nq
     controller.reset(t0)
@@ -109,37 +116,28 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
     scal = {k: np.full(n_steps, np.nan) for k in ('kc', 'rho', 'sigma')}
     fired_rec = np.zeros((n_steps, n), dtype=bool)
     ts = t0 + dt_control * np.arange(n_steps)
-    history = deque(maxlen=feedback_delay_steps + 1)
     notify = getattr(controller, 'applied', None)  # the held command, for a predictor
-    violations = 0
-    first_violation = None
-    min_margin = math.inf
-    diverged = None
-    last = n_steps
-    dtp = plant.dt
-    qbuf = np.empty((n_sub, n))
-    sub_offsets = dtp * np.arange(1, n_sub + 1)
-    for k in range(n_steps):
-        t = ts[k]
-        if feedback_delay_steps:
-            history.append((plant.q.copy(), plant.v.copy()))
-        else:
-            history.append((plant.q, plant.v))
-        x1m, x2m = history[0]
+    all_fired = np.ones(n, dtype=bool)
+    state = {'k': 0, 'diverged': None}
+
+    def update(t, measured):
+        """Controller and trigger on the (delayed) measured state; the held command u."""
+        k = state['k']
         ref = reference_fn(t)
-        st = controller.step(t, x1m, x2m, ref)
+        st = controller.step(t, measured.q, measured.dq, ref)
         tau = np.asarray(st.tau, dtype=float)
         if trigger is not None:
             u, fired = trigger.update(t, tau)
             u = u.copy()
         else:
-            u, fired = tau, np.ones(n, dtype=bool)
+            u, fired = tau, all_fired
         if notify is not None:
             notify(u)
-        rec['x1'][k] = plant.q
-        rec['x2'][k] = plant.v
-        rec['e1'][k] = _attr(st, 'e1', plant.q - ref.x1d)
-        rec['e2'][k] = _attr(st, 'e2', plant.v - ref.dx1d)
+        now = loop.current
+        rec['x1'][k] = now.q
+        rec['x2'][k] = now.dq
+        rec['e1'][k] = _attr(st, 'e1', now.q - ref.x1d)
+        rec['e2'][k] = _attr(st, 'e2', now.dq - ref.dx1d)
         rec['z1'][k] = _attr(st, 'z1', np.nan)
         rec['tau'][k] = tau
         rec['u'][k] = u
@@ -150,15 +148,25 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
             on_step(k, t, st, u)
         umax = float(np.abs(u).max())
         if not (math.isfinite(umax) and math.isfinite(float(tau.sum()))) or umax > torque_abort:
-            diverged = float(t)
+            state['diverged'] = float(t)
+            return STOP
+        return u
+
+    loop = ClosedLoop(hardware, update, dt_control, feedback_delay=feedback_delay_steps,
+                      prefill=True)
+    violations = 0
+    first_violation = None
+    min_margin = math.inf
+    last = n_steps
+    dtp = plant.dt
+    qbuf = loop.q_sub
+    sub_offsets = dtp * np.arange(1, loop.substeps + 1)
+    for k in range(n_steps):
+        t = ts[k]
+        state['k'] = k
+        if not loop.step(t):
             last = k + 1
             break
-        if hasattr(plant, 'run'):
-            plant.run(u, n_sub, qbuf)
-        else:
-            for i in range(n_sub):
-                q, v = plant.step(u)
-                qbuf[i] = q
         if constraint is not None:
             tps = t + sub_offsets
             x1d = x1d_fn(tps) if x1d_fn is not None else np.array(
@@ -175,9 +183,10 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
                 if first_violation is None:
                     first_violation = float(tps[int(np.argmax(bad))])
         if not math.isfinite(float(plant.q.sum() + plant.v.sum())):
-            diverged = float(plant.t)
+            state['diverged'] = float(plant.t)
             last = k + 1
             break
+    diverged = state['diverged']
     cut = slice(0, last)
     if constraint is not None and last > 0:
         rec['delta_kc'][:last] = constraint.delta_many(ts[:last])

@@ -1,0 +1,197 @@
+"""Simulated joint-effort hardware: the plant behind a read/write face, as ros2_control's.
+
+:class:`SimHardware` is what a ros2_control ``SystemInterface`` is to a controller manager: the
+loop :meth:`~SimHardware.write` s an effort command, lets the hardware :meth:`~SimHardware.advance`
+and :meth:`~SimHardware.read` s the joint state. Inside: the RK4 :class:`~ppts_teleop.core.plant.
+Plant` (eq. 42 form), the seeded disturbance f(t) (:class:`SeededDisturbance`), the actuator
+effort limits (commands are clipped, saturations counted) and the zero-order hold (a command is
+held from its time on, also inside a long advance). Used alike by the ``scara_sim`` node, the
+composed runner, the deterministic replay and the paper's simulation.
+
+Times are seconds on the caller's clock: ``origin`` is the caller time of plant time 0 (set by
+the first :meth:`~SimHardware.advance` when not given).
+"""
+from collections import deque
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.plant import Plant
+
+__all__ = ['JointReading', 'SeededDisturbance', 'SimHardware']
+
+
+class SeededDisturbance:
+    """f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals."""
+
+    def __init__(self, amplitude, frequency, noise_std, seed, hold=1e-3):
+        self.amplitude = np.asarray(amplitude, dtype=float)
+        self.frequency = np.asarray(frequency, dtype=float)
+        self.noise_std = float(noise_std)
+        self.hold = hold
+        self._rng = np.random.default_rng(seed)
+        self._k = -1
+        self._noise = np.zeros(self.amplitude.size)
+
+    def active(self):
+        """Return True when the disturbance is not identically zero."""
+        return bool(np.any(self.amplitude != 0.0) or self.noise_std > 0.0)
+
+    def __call__(self, t):
+        """Disturbance torque (N m) at plant time t (s)."""
+        k = int(math.floor(t / self.hold))
+        if self.noise_std > 0.0 and k != self._k:
+            self._noise = self._rng.normal(0.0, self.noise_std, self.amplitude.size)
+            self._k = k
+        return self.amplitude * np.sin(self.frequency * t) + self._noise
+
+
+@dataclass(frozen=True)
+class JointReading:
+    """One joint state: ``t`` (s, caller clock), ``q`` (rad), ``dq`` (rad/s), ``effort`` (N m).
+
+    ``effort`` is the applied actuator torque (the held command clipped to the limits).
+    """
+
+    t: float
+    q: np.ndarray
+    dq: np.ndarray
+    effort: np.ndarray
+
+
+class SimHardware:
+    """A :class:`Plant` driven by held effort commands (module docstring).
+
+    plant: the Plant (its ``effort_limit`` clips commands, its ``disturbance`` adds f(t)).
+    origin: caller time (s) of plant time 0, or None (set by the first advance).
+    max_catch_up: largest time (s) one advance integrates; older backlog is dropped (counted).
+    """
+
+    def __init__(self, plant, origin=None, max_catch_up=math.inf):
+        self.plant = plant
+        self.nq = plant.nq
+        self.dt = plant.dt
+        self.origin = None if origin is None else float(origin)
+        self.max_catch_up = float(max_catch_up)
+        self.command = np.zeros(self.nq)   # held command (N m), as written
+        self.pending = deque()             # (caller time s, command) not yet applied
+        limit = plant.effort_limit
+        self._limit = None if limit is None else np.asarray(limit, dtype=float)
+        self._limit_min = math.inf if limit is None else float(np.min(limit))
+        self.stats = {'commands_received': 0, 'commands_rejected': 0, 'saturated_commands': 0,
+                      'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
+
+    @classmethod
+    def from_params(cls, model, p, origin=None):
+        """Build from the ``scara_sim`` parameter values ``p`` (dict) for RobotModel ``model``.
+
+        Uses integration_step, effort_limit, initial_position/velocity, max_catch_up (when
+        present) and the disturbance_* values.
+        """
+        disturbance = SeededDisturbance(p['disturbance_amplitude'], p['disturbance_frequency'],
+                                        p['disturbance_noise_std'], p['disturbance_seed'])
+        plant = Plant(model, p['integration_step'], effort_limit=p['effort_limit'],
+                      disturbance=disturbance if disturbance.active() else None)
+        plant.reset(p['initial_position'], p['initial_velocity'], 0.0)
+        return cls(plant, origin=origin, max_catch_up=p.get('max_catch_up', math.inf))
+
+    @property
+    def t(self):
+        """Plant time (s) on the caller's clock (NaN before the origin is known)."""
+        return math.nan if self.origin is None else self.origin + self.plant.t
+
+    # ------------------------------------------------------------------------- write
+    def write(self, effort, at=None):
+        """Hold the torque ``effort`` (N m) from caller time ``at`` on (None: at once).
+
+        Returns False (and counts it) for a command of the wrong length or with non-finite
+        values; the previous command is then kept.
+        """
+        data = np.array(effort, dtype=float)
+        if data.shape != (self.nq,) or not math.isfinite(float(data.sum())):
+            self.stats['commands_rejected'] += 1
+            return False
+        self.stats['commands_received'] += 1
+        if float(np.abs(data).max()) > self._limit_min and np.any(np.abs(data) > self._limit):
+            self.stats['saturated_commands'] += 1
+        if at is None:
+            self.pending.clear()
+            self.command = data
+        else:
+            self.pending.append((at, data))
+        return True
+
+    # ------------------------------------------------------------------------- advance
+    def align(self, now):
+        """Make plant time now correspond to caller time ``now`` (s): the first tick or a jump."""
+        self.origin = now - self.plant.t
+
+    def advance(self, now, q_out=None):
+        """Integrate up to caller time ``now`` (s) in plant steps; return the number of steps.
+
+        Pending commands switch in at the plant step of their time. A backlog beyond
+        ``max_catch_up`` is dropped (``late_ticks``, ``dropped_time``); a clock that jumped back
+        by more than 1 s re-aligns. q after each step goes to ``q_out`` when given.
+        """
+        plant = self.plant
+        if self.origin is None or now < self.origin + plant.t - 1.0:
+            self.align(now)
+        behind = now - (self.origin + plant.t)
+        if behind > self.max_catch_up:
+            self.stats['late_ticks'] += 1
+            self.stats['dropped_time'] += behind - self.max_catch_up
+            self.origin += behind - self.max_catch_up
+            behind = self.max_catch_up
+        steps = int(math.floor(behind / self.dt + 1e-6))
+        if steps > 0:
+            self._integrate(steps, q_out)
+        pending = self.pending
+        while pending and pending[0][0] <= now + 1e-9:
+            self.command = pending.popleft()[1]
+        return steps
+
+    def advance_steps(self, steps, q_out=None):
+        """Integrate ``steps`` plant steps holding the command; q after each into ``q_out``."""
+        if self.pending:
+            if self.origin is None:
+                self.align(0.0)
+            self._integrate(steps, q_out)
+        else:
+            self.plant.run(self.command, steps, q_out)
+            self.stats['plant_steps'] += steps
+
+    def _integrate(self, steps, q_out):
+        """Run ``steps`` steps, switching to each pending command at the step of its time."""
+        plant, pending = self.plant, self.pending
+        done = 0
+        while done < steps:
+            t_step = self.origin + plant.t
+            while pending and pending[0][0] <= t_step + 1e-9:
+                self.command = pending.popleft()[1]
+            if pending:   # steps until the next command's time, at least one
+                ahead = int(math.ceil((pending[0][0] - 1e-9 - t_step) / self.dt - 1e-12))
+                n = min(steps - done, max(1, ahead))
+            else:
+                n = steps - done
+            plant.run(self.command, n, None if q_out is None else q_out[done:done + n])
+            done += n
+        self.stats['plant_steps'] += steps
+
+    # ------------------------------------------------------------------------- read
+    def read(self):
+        """Return the joint state as a :class:`JointReading` (arrays are not modified later)."""
+        plant = self.plant
+        effort = self.command if self._limit is None else np.clip(
+            self.command, -self._limit, self._limit)
+        return JointReading(self.t, plant.q, plant.v, effort)
+
+
+def check_substeps(period, dt):
+    """Return period / dt (an integer >= 1), or raise ConfigError when it is not one."""
+    n = int(round(period / dt))
+    if n < 1 or abs(n * dt - period) > 1e-9 * period:
+        raise ConfigError(f'the control period {period} s must be a multiple of the plant step '
+                          f'{dt} s')
+    return n
