@@ -13,13 +13,14 @@ import math
 
 import numpy as np
 
-from ppts_teleop.core.delay_line import DelayConfig, DelayLine
+from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.kalman_fusion import FusionConfig, HandFusion
-from ppts_teleop.core.plant import Plant
+from ppts_teleop.core.master_loop import MasterLoop
+from ppts_teleop.core.relay_loop import RelayLoop
 from ppts_teleop.core.remote_loop import RemoteLoop
+from ppts_teleop.core.sim_hardware import SimHardware
 
-__all__ = ['HandSample', 'TeleopPipeline', 'ReplayResult', 'fusion_config', 'master_command']
+__all__ = ['HandSample', 'TeleopPipeline', 'ReplayResult']
 
 
 @dataclass(frozen=True)
@@ -30,25 +31,6 @@ class HandSample:
     side: str
     stamp: float
     position: tuple
-
-
-def fusion_config(m):
-    """Build the FusionConfig from the master's parameter values ``m`` (dict)."""
-    return FusionConfig(
-        noise_left=m['noise_left'], noise_right=m['noise_right'], accel_psd=m['accel_psd'],
-        hand_timeout=m['hand_timeout'], reorder_window=m['reorder_window'],
-        offset_left=tuple(m['offset_left']), offset_right=tuple(m['offset_right']),
-        estimate_relative_offset=m['estimate_relative_offset'], bias_tau=m['bias_tau'])
-
-
-def master_command(fusion, now, horizon, scale, offset):
-    """Return the master's command at ``now``: (stamp s, position m, velocity m/s) or None."""
-    t_last = fusion.time
-    if t_last is None or not fusion.active_hands(now):
-        return None
-    t_ref = min(now, t_last + horizon) if horizon > 0.0 else t_last
-    pos, vel, _ = fusion.state_at(t_ref)
-    return t_ref, scale * pos + offset, scale * vel
 
 
 @dataclass
@@ -77,27 +59,62 @@ class ReplayResult:
 
 
 class TeleopPipeline:
-    """Master, relay, remote and plant parameter dicts (as the nodes' params files give them)."""
+    """Master, relay, remote and plant parameter dicts (as the nodes' params files give them).
 
-    def __init__(self, master, relay, remote, sim, disturbance=None, feedback_delay=1):
-        self.master = master
-        self.fusion = HandFusion(fusion_config(master))
-        self.delay = DelayLine(DelayConfig(delay=relay['delay'], max_items=relay['max_queue'],
-                                           jitter=relay['jitter'], loss=relay['loss'],
-                                           seed=relay['seed']))
+    The master, relay and remote run as :class:`MasterLoop`, :class:`RelayLoop` and
+    :class:`RemoteLoop` (the nodes' own core), the plant as :class:`SimHardware` (disturbance
+    included), all in the one :class:`ClosedLoop`.
+    """
+
+    def __init__(self, master, relay, remote, sim, feedback_delay=1):
+        self.master = MasterLoop(master)
+        self.relay = RelayLoop(relay)
         self.remote = RemoteLoop(remote)
         self.dt = self.remote.dt
-        substeps = self.dt / sim['integration_step']
-        if abs(substeps - round(substeps)) > 1e-9:
-            raise ConfigError('the plant step must divide the control period')
-        self.substeps = int(round(substeps))
-        if (any(a != 0.0 for a in sim['disturbance_amplitude'])
-                or sim['disturbance_noise_std'] > 0.0) and disturbance is None:
-            raise ConfigError('the plant disturbance needs a disturbance callable here')
-        self.plant = Plant(self.remote.model, sim['integration_step'],
-                           effort_limit=sim['effort_limit'], disturbance=disturbance)
-        self.plant.reset(sim['initial_position'], sim['initial_velocity'], 0.0)
-        self.delay_steps = int(feedback_delay)
+        self.hardware = SimHardware.from_params(self.remote.model, sim, origin=0.0)
+        self.loop = ClosedLoop(self.hardware, self._update, self.dt,
+                               feedback_delay=int(feedback_delay))
+        self._samples = []
+        self._k_sample = 0
+        self._base = 0.0
+        self._next_master = self.master.period
+        self._rows = None
+        self._events = None
+
+    def _update(self, now, reading):
+        """One control period at ``now``: operator samples, master, link, remote (the update)."""
+        samples, base = self._samples, self._base
+        master, remote = self.master, self.remote
+        while self._k_sample < len(samples) and samples[self._k_sample].arrival - base <= now:
+            s = samples[self._k_sample]
+            master.on_sample(s.side, s.stamp - base, s.position)
+            self._k_sample += 1
+        if now >= self._next_master - 1e-12:
+            self._next_master += master.period
+            command = master.tick(now)
+            if command is not None:
+                self.relay.push(now, command)
+        for _, (stamp, position, _) in self.relay.pop_due(now):
+            remote.on_pose(now, stamp, position)
+        if reading is not None:
+            remote.on_feedback(now, reading.t, reading.q, reading.dq, reading.effort)
+        tick = remote.control(now)
+        command = None
+        if tick.send_zero:
+            command = np.zeros(2)
+        if tick.publish:
+            command = np.array(tick.u, dtype=float)
+            self._events[0].append(tick.t)
+            self._events[1].append(command.copy())
+        if tick.step is not None:
+            step = tick.step
+            u = command if command is not None else self.hardware.command
+            for key, value in (('t', tick.t), ('q', remote.x1), ('v', remote.x2),
+                               ('x1d', tick.ref.x1d), ('e1', step.e1), ('e2', step.e2),
+                               ('z1', step.z1), ('lower', step.lower),
+                               ('upper', step.upper), ('u', u)):
+                self._rows[key].append(np.array(value, dtype=float))
+        return command
 
     def run(self, samples, t_end=None):
         """Drive ``samples`` (HandSample, any order) through the chain; return a ReplayResult.
@@ -108,57 +125,21 @@ class TeleopPipeline:
         samples = sorted(samples, key=lambda s: s.arrival)
         if not samples:
             raise ConfigError('no hand samples to replay')
-        base = samples[0].arrival
+        self._samples, self._k_sample, self._base = samples, 0, samples[0].arrival
         if t_end is None:
-            t_end = samples[-1].arrival - base + self.delay.config.delay + 1.0
-        m = self.master
-        master_period = 1.0 / m['rate']
-        scale, offset = m['scale'], np.asarray(m['master_offset'], dtype=float)
-        rows = {k: [] for k in ('t', 'q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')}
-        event_t, event_u = [], []
-        u = np.zeros(2)
-        fed = []          # plant states waiting out the feedback delay
-        k_sample = 0
-        next_master = master_period
+            t_end = samples[-1].arrival - self._base + self.relay.delay + 1.0
+        self._rows = {k: [] for k in
+                      ('t', 'q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')}
+        self._events = ([], [])
         n_steps = int(math.floor(t_end / self.dt + 1e-9))
         for k in range(1, n_steps + 1):
-            now = k * self.dt
-            while k_sample < len(samples) and samples[k_sample].arrival - base <= now:
-                s = samples[k_sample]
-                self.fusion.add(s.side, s.stamp - base, s.position)
-                k_sample += 1
-            if now >= next_master - 1e-12:
-                next_master += master_period
-                command = master_command(self.fusion, now, m['prediction_horizon'], scale, offset)
-                if command is not None:
-                    self.delay.push(now, command)
-            for stamp, position, _ in self.delay.pop_due(now):
-                self.remote.on_pose(now, stamp, position)
-            applied = np.clip(u, -self.plant.effort_limit, self.plant.effort_limit)
-            fed.append((self.plant.t, self.plant.q.copy(), self.plant.v.copy(), applied))
-            if len(fed) > self.delay_steps:
-                self.remote.on_feedback(now, *fed.pop(0))
-            tick = self.remote.control(now)
-            if tick.send_zero:
-                u = np.zeros(2)
-            if tick.publish:
-                u = np.array(tick.u, dtype=float)
-                event_t.append(tick.t)
-                event_u.append(u.copy())
-            if tick.step is not None:
-                step = tick.step
-                for key, value in (('t', tick.t), ('q', self.remote.x1), ('v', self.remote.x2),
-                                   ('x1d', tick.ref.x1d), ('e1', step.e1), ('e2', step.e2),
-                                   ('z1', step.z1), ('lower', step.lower),
-                                   ('upper', step.upper), ('u', u)):
-                    rows[key].append(np.array(value, dtype=float))
-            for _ in range(self.substeps):
-                self.plant.step(u)
-        arrays = {k: np.array(v) for k, v in rows.items()}
+            self.loop.step(k * self.dt)
+        arrays = {k: np.array(v) for k, v in self._rows.items()}
         fk = self.remote.scara.fk
         tool = np.array([fk(q) for q in arrays['q']]) if len(arrays['q']) else np.zeros((0, 2))
         tool_d = (np.array([fk(q) for q in arrays['x1d']]) if len(arrays['x1d'])
                   else np.zeros((0, 2)))
+        event_t, event_u = self._events
         return ReplayResult(event_t=np.array(event_t), event_u=np.array(event_u).reshape(-1, 2),
                             tool=tool, tool_desired=tool_d, summary=self.remote.summary(),
                             **arrays)

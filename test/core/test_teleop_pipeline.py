@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ppts_teleop.core.operator import OperatorConfig, OperatorHand
-from ppts_teleop.core.teleop_pipeline import HandSample, master_command, TeleopPipeline
+from ppts_teleop.core.teleop_pipeline import HandSample, TeleopPipeline
 from ppts_teleop.tools.replay import pipeline_params
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
@@ -66,10 +66,9 @@ def test_constraint_and_event_trigger(run):
 
 def test_master_stops_when_both_hands_are_silent(params):
     """No command once both hands have been silent for longer than the hand timeout."""
-    pipeline = TeleopPipeline(*params)
-    fusion = pipeline.fusion
-    fusion.add('left', 0.0, (0.0, 0.0, 0.0))
-    fusion.add('right', 0.0, (0.0, 0.0, 0.0))
+    master = TeleopPipeline(*params).master
+    master.on_sample('left', 0.0, (0.0, 0.0, 0.0))
+    master.on_sample('right', 0.0, (0.0, 0.0, 0.0))
     m = params[0]
-    assert master_command(fusion, 0.01, 0.0, 1.0, np.zeros(3)) is not None
-    assert master_command(fusion, m['hand_timeout'] + 0.01, 0.0, 1.0, np.zeros(3)) is None
+    assert master.tick(0.01) is not None and master.active == ('left', 'right')
+    assert master.tick(m['hand_timeout'] + 0.01) is None and master.active == ()

@@ -1,0 +1,62 @@
+"""The master side's logic, without ROS: hand samples in, the fused command out at each tick.
+
+One :class:`MasterLoop` holds the two-hand Kalman fusion (:class:`~ppts_teleop.core.
+kalman_fusion.HandFusion`) and, per master period, turns its state into the command: the fused
+state at t_ref = min(now, t_last + prediction_horizon) (t_last: stamp of the newest fused
+sample), mapped device -> master frame as p = scale * p_device + master_offset (m), v = scale *
+v_device (m/s). The ``master`` node wires it to topics and a timer; the deterministic replay
+drives it on bag time, so both run the same code. Times are seconds on one clock.
+"""
+import numpy as np
+
+from ppts_teleop.core.kalman_fusion import FusionConfig, HandFusion
+
+__all__ = ['MasterLoop', 'fusion_config']
+
+
+def fusion_config(m):
+    """Build the FusionConfig from the master's parameter values ``m`` (dict)."""
+    return FusionConfig(
+        noise_left=m['noise_left'], noise_right=m['noise_right'], accel_psd=m['accel_psd'],
+        hand_timeout=m['hand_timeout'], reorder_window=m['reorder_window'],
+        offset_left=tuple(m['offset_left']), offset_right=tuple(m['offset_right']),
+        estimate_relative_offset=m['estimate_relative_offset'], bias_tau=m['bias_tau'])
+
+
+class MasterLoop:
+    """Fusion and command of the master for parameter values ``m`` (module docstring)."""
+
+    def __init__(self, m):
+        self.fusion = HandFusion(fusion_config(m))
+        self.period = 1.0 / m['rate']                 # s
+        self.horizon = float(m['prediction_horizon'])  # s
+        self.scale = float(m['scale'])
+        self.offset = np.array(m['master_offset'], dtype=float)  # m
+        self.active = ()          # the hands fused at the last tick
+        self.commands = 0
+        self.clock_resets = 0
+
+    def on_sample(self, side, stamp, position):
+        """Fuse one ``side`` sample (position m) at its ``stamp`` (s); False when dropped."""
+        return self.fusion.add(side, stamp, position)
+
+    def tick(self, now):
+        """Return the command at ``now`` (s): (t_ref s, position m, velocity m/s), or None.
+
+        None when no hand is active (both silent, or none yet). A clock that jumped back by
+        more than 1 s (bag loop) resets the fusion. :attr:`active` says which hands count.
+        """
+        fusion = self.fusion
+        t_last = fusion.time
+        if t_last is not None and now < t_last - 1.0:
+            fusion.reset()                          # the clock jumped back (bag loop)
+            self.clock_resets += 1
+            t_last = None
+        self.active = active = fusion.active_hands(now) if t_last is not None else ()
+        if not active:
+            return None
+        horizon = self.horizon
+        t_ref = min(now, t_last + horizon) if horizon > 0.0 else t_last
+        pos, vel, _ = fusion.state_at(t_ref)
+        self.commands += 1
+        return t_ref, self.scale * pos + self.offset, self.scale * vel

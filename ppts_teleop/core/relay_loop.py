@@ -1,0 +1,67 @@
+"""The link's logic, without ROS: items in, the same items out ``delay`` seconds later.
+
+One :class:`RelayLoop` holds the :class:`~ppts_teleop.core.delay_line.DelayLine` shared by all
+relayed topics (order kept within and across them), the reset on a clock that jumped back (bag
+loop), live link changes (delay, jitter, loss) and the wake-up time of the release timer. The
+``relay`` node wires it to serialized topics; the deterministic replay drives it on bag time, so
+both run the same code. Times are seconds on one clock.
+"""
+import dataclasses
+
+from ppts_teleop.core.delay_line import DelayConfig, DelayLine
+
+__all__ = ['RelayLoop', 'delay_config', 'IDLE_PERIOD']
+
+IDLE_PERIOD = 1.0
+"""Release timer period (s) while the line is empty."""
+
+LINK_FIELDS = ('delay', 'jitter', 'loss')
+
+
+def delay_config(r):
+    """Build the DelayConfig from the relay's parameter values ``r`` (dict)."""
+    return DelayConfig(delay=r['delay'], max_items=r['max_queue'], jitter=r['jitter'],
+                       loss=r['loss'], seed=r['seed'])
+
+
+class RelayLoop:
+    """Delay line of the relay for parameter values ``r`` (module docstring)."""
+
+    def __init__(self, r):
+        self.line = DelayLine(delay_config(r))
+        self.last_now = None
+        self.clock_resets = 0
+
+    @property
+    def delay(self):
+        """The nominal delay (s)."""
+        return self.line.config.delay
+
+    def push(self, now, item):
+        """Queue ``item`` arrived at ``now`` (s); True when it became the next to release."""
+        line = self.line
+        was_empty = len(line) == 0
+        return line.push(now, (now, item)) and was_empty
+
+    def pop_due(self, now):
+        """Return the (arrival s, item) pairs due at ``now`` (s), in order.
+
+        A clock that jumped back by more than 1 ms empties the line first.
+        """
+        if self.last_now is not None and now < self.last_now - 1e-3:
+            self.line.clear()                            # the clock jumped back (bag loop)
+            self.clock_resets += 1
+        self.last_now = now
+        return self.line.pop_due(now)
+
+    def wait(self, now, tick):
+        """Seconds from ``now`` until the next release, at least ``tick`` (idle: IDLE_PERIOD)."""
+        due = self.line.next_due()
+        return IDLE_PERIOD if due is None else max(tick, due - now)
+
+    def set_link(self, changes):
+        """Apply new delay, jitter and loss (dict) to the items that arrive from now on."""
+        changes = {k: v for k, v in changes.items() if k in LINK_FIELDS}
+        if changes:
+            self.line.config = dataclasses.replace(self.line.config, **changes)
+        return changes
