@@ -34,7 +34,7 @@ class RelayLoop:
 
     @property
     def delay(self):
-        """The nominal delay (s)."""
+        """Return the nominal link delay in seconds."""
         return self.line.config.delay
 
     def push(self, now, item):

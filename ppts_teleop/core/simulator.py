@@ -121,7 +121,7 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
     state = {'k': 0, 'diverged': None}
 
     def update(t, measured):
-        """Controller and trigger on the (delayed) measured state; the held command u."""
+        """Return the held command u: controller and trigger on the (delayed) measured state."""
         k = state['k']
         ref = reference_fn(t)
         st = controller.step(t, measured.q, measured.dq, ref)

@@ -18,12 +18,11 @@ import functools
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
-import numpy as np
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from rclpy.time import Time
 
-from ppts_teleop.core.kalman_fusion import FusionConfig, HandFusion, SIDES
+from ppts_teleop.core.kalman_fusion import SIDES
+from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.nodes.params import declare_params, finite_list, Param, positive
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
@@ -59,31 +58,14 @@ PARAMS = [
 ]
 
 
-def fusion_config(values):
-    """Build the FusionConfig from the node's parameter values (dict)."""
-    return FusionConfig(
-        noise_left=values['noise_left'], noise_right=values['noise_right'],
-        accel_psd=values['accel_psd'], hand_timeout=values['hand_timeout'],
-        reorder_window=values['reorder_window'], offset_left=tuple(values['offset_left']),
-        offset_right=tuple(values['offset_right']),
-        estimate_relative_offset=values['estimate_relative_offset'],
-        bias_tau=values['bias_tau'])
-
-
-def _seconds(stamp):
-    return Time.from_msg(stamp).nanoseconds * 1e-9
-
-
 class Master(Node):
-    """Two-hand Kalman fusion and the 100 Hz command stream."""
+    """Two-hand Kalman fusion and the 100 Hz command stream: ROS wiring of :class:`MasterLoop`."""
 
     def __init__(self):
         super().__init__('master')
         values = declare_params(self, PARAMS)
-        self.fusion = HandFusion(fusion_config(values))
-        self.horizon = values['prediction_horizon']
-        self.scale = values['scale']
-        self.master_offset = np.array(values['master_offset'], dtype=float)
+        self.loop = MasterLoop(values)
+        self.fusion = self.loop.fusion
         self.frame_id = values['frame_id']
         self.pose_pub = self.create_publisher(PoseStamped, 'master/command_pose', 10)
         self.twist_pub = self.create_publisher(TwistStamped, 'master/command_twist', 10)
@@ -94,50 +76,53 @@ class Master(Node):
                      for side in SIDES]
         self.active = ()
         self.commanding = False
-        self.commands = 0
-        self.clock_resets = 0
+        # Published messages are serialized at publish(): one object of each is reused.
+        self._pose = PoseStamped()
+        self._pose.header.frame_id = self.frame_id
+        self._pose.pose.orientation.w = 1.0
+        self._twist = TwistStamped()
+        self._twist.header.frame_id = self.frame_id
+        self._clock = self.get_clock()
         self.timer = self.create_timer(1.0 / values['rate'], self.on_tick)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
         self.get_logger().info(
             f'fusing haptic/left/pose and haptic/right/pose, commanding at {values["rate"]:g} Hz '
             f'(hand timeout {values["hand_timeout"]} s)')
 
+    @property
+    def commands(self):
+        """Commands published so far."""
+        return self.loop.commands
+
     def on_sample(self, side, msg):
         """Fuse one hand sample at its header stamp; bad samples are counted and survived."""
         p = msg.pose.position
-        if not self.fusion.add(side, _seconds(msg.header.stamp), (p.x, p.y, p.z)):
+        stamp = msg.header.stamp
+        t = (stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9    # as rclpy Time, in s
+        if not self.loop.on_sample(side, t, (p.x, p.y, p.z)):
             self.get_logger().warning(
                 f'{side} sample dropped (non-finite, out of order or too late): '
                 f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
 
     def on_tick(self):
         """Publish the fused command, or stop commanding when both hands are silent."""
-        now = self.get_clock().now().nanoseconds * 1e-9
-        t_last = self.fusion.time
-        if t_last is not None and now < t_last - 1.0:
-            self.fusion.reset()                          # the clock jumped back (bag loop)
-            self.clock_resets += 1
-            t_last = None
-        active = self.fusion.active_hands(now) if t_last is not None else ()
-        self._report_hands(active)
-        if not active:
+        command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
+        if self.loop.active != self.active:
+            self._report_hands(self.loop.active)
+        if command is None:
             return
-        t_ref = min(now, t_last + self.horizon) if self.horizon > 0.0 else t_last
-        pos, vel, _ = self.fusion.state_at(t_ref)
-        pos = self.scale * pos + self.master_offset
-        vel = self.scale * vel
-        stamp = Time(nanoseconds=int(round(t_ref * 1e9)), clock_type=self.get_clock().clock_type)
-        pose = PoseStamped()
-        pose.header.stamp = stamp.to_msg()
-        pose.header.frame_id = self.frame_id
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, pos)
-        pose.pose.orientation.w = 1.0
-        twist = TwistStamped()
-        twist.header = pose.header
-        twist.twist.linear.x, twist.twist.linear.y, twist.twist.linear.z = map(float, vel)
+        t_ref, pos, vel = command
+        pose, twist = self._pose, self._twist
+        ns = int(round(t_ref * 1e9))
+        stamp = pose.header.stamp
+        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+        position = pose.pose.position
+        position.x, position.y, position.z = float(pos[0]), float(pos[1]), float(pos[2])
+        twist.header.stamp = stamp
+        linear = twist.twist.linear
+        linear.x, linear.y, linear.z = float(vel[0]), float(vel[1]), float(vel[2])
         self.pose_pub.publish(pose)
         self.twist_pub.publish(twist)
-        self.commands += 1
 
     def _report_hands(self, active):
         """Log hand drops, returns, and the stop/restart of the commands, once each."""
@@ -169,7 +154,7 @@ class Master(Node):
         stats = self.fusion.stats()
         stats['active_hands'] = ','.join(self.active) or 'none'
         stats['commands'] = self.commands
-        stats['clock_resets'] = self.clock_resets
+        stats['clock_resets'] = self.loop.clock_resets
         status.values = [KeyValue(key=k, value=str(v)) for k, v in stats.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
@@ -181,4 +166,4 @@ def main(args=None):
     exit_with(run_node(Master, args))
 
 
-__all__ = ['Master', 'PARAMS', 'fusion_config', 'main']
+__all__ = ['Master', 'PARAMS', 'main']

@@ -19,9 +19,9 @@ Measured delay: release - arrival on the node clock, published per released mess
 there too. QoS: reliable, depth ``qos_depth`` (``reliable: false`` for best effort).
 """
 from collections import deque
-import dataclasses
 import importlib
 import math
+import struct
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
@@ -31,12 +31,37 @@ from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from std_msgs.msg import Float64
 
-from ppts_teleop.core.delay_line import DelayConfig, DelayLine
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.relay_loop import RelayLoop
 from ppts_teleop.nodes.params import Param, declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 _IDLE_PERIOD_S = 1.0
+_STAMP_LE = struct.Struct('<iI')   # builtin_interfaces/Time (sec, nanosec) in CDR
+_STAMP_BE = struct.Struct('>iI')
+
+
+def header_stamp(data):
+    """Return header.stamp (s) of a serialized message whose first field is a Header, or None.
+
+    CDR: 4 bytes of encapsulation (byte 1 odd: little endian), then the Header's stamp. None
+    for data too short to hold one.
+    """
+    if len(data) < 12:
+        return None
+    sec, nanosec = (_STAMP_LE if data[1] & 1 else _STAMP_BE).unpack_from(data, 4)
+    return (sec * 1_000_000_000 + nanosec) * 1e-9
+
+
+_NO_STAMP, _STAMP_FIRST, _STAMP_INSIDE = 0, 1, 2
+
+
+def _stamp_kind(cls):
+    """How to read header.stamp of ``cls``: not at all, from the bytes, or deserialized."""
+    if not hasattr(cls, 'header'):
+        return _NO_STAMP
+    fields = list(cls.get_fields_and_field_types().items())
+    return _STAMP_FIRST if fields[0] == ('header', 'std_msgs/Header') else _STAMP_INSIDE
 
 
 def import_type(name):
@@ -116,9 +141,8 @@ class Relay(Node):
     def __init__(self):
         super().__init__('relay')
         values = declare_params(self, PARAMS, cross_check=_cross)
-        self.line = DelayLine(DelayConfig(delay=values['delay'], max_items=values['max_queue'],
-                                          jitter=values['jitter'], loss=values['loss'],
-                                          seed=values['seed']))
+        self.link = RelayLoop(values)
+        self.line = self.link.line
         self.tick = values['tick']
         self.measure_stamp = values['measure_stamp']
         self.qos = QoSProfile(depth=values['qos_depth'],
@@ -134,11 +158,11 @@ class Relay(Node):
         self.pubs = [None] * len(inputs)
         self.subs = [None] * len(inputs)
         self.msg_classes = [None] * len(inputs)
+        self.stamped = [0] * len(inputs)   # release - header.stamp of topic i: STAMP_*
         self.received = [0] * len(inputs)
         self.released = [0] * len(inputs)
         self.stamp_delays = deque(maxlen=2000)
-        self.last_now = None
-        self.clock_resets = 0
+        self._delay_msg = Float64()            # reused: publish() serializes at once
         self.delay_pub = self.create_publisher(Float64, 'relay/achieved_delay', 100)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.release_timer = self.create_timer(_IDLE_PERIOD_S, self.on_release)
@@ -159,6 +183,7 @@ class Relay(Node):
     def _connect(self, i, type_name):
         cls = import_type(type_name)
         self.msg_classes[i] = cls
+        self.stamped[i] = _stamp_kind(cls) if self.measure_stamp else _NO_STAMP
         self.type_names[i] = type_name
         self.pubs[i] = self.create_publisher(cls, self.outputs[i], self.qos)
         self.subs[i] = self.create_subscription(
@@ -182,9 +207,8 @@ class Relay(Node):
 
     def on_parameters_set(self, parameters):
         """Apply new delay, jitter or loss to the messages that arrive from now on."""
-        changes = {p.name: p.value for p in parameters if p.name in ('delay', 'jitter', 'loss')}
+        changes = self.link.set_link({p.name: p.value for p in parameters})
         if changes:
-            self.line.config = dataclasses.replace(self.line.config, **changes)
             self.get_logger().info(f'link now {changes}')
 
     # ----------------------------------------------------------------------------- data path
@@ -195,34 +219,33 @@ class Relay(Node):
         """Queue one serialized message; arm the release timer if it is the next due."""
         now = self._now()
         self.received[i] += 1
-        was_empty = len(self.line) == 0
-        if self.line.push(now, (i, now, data)) and was_empty:
+        if self.link.push(now, (i, data)):
             self._arm(now)
 
     def _arm(self, now):
-        due = self.line.next_due()
-        period = _IDLE_PERIOD_S if due is None else max(self.tick, due - now)
+        period = self.link.wait(now, self.tick)
         self.release_timer.timer_period_ns = math.ceil(period * 1e9)     # never early
         self.release_timer.reset()
 
     def on_release(self):
         """Publish every message that is due, in order, then re-arm for the next one."""
         now = self._now()
-        if self.last_now is not None and now < self.last_now - 1e-3:
-            self.line.clear()                            # the clock jumped back (bag loop)
-            self.clock_resets += 1
-        self.last_now = now
-        for i, t_arrival, data in self.line.pop_due(now):
-            self.pubs[i].publish(data)
-            self.released[i] += 1
-            self.delay_pub.publish(Float64(data=now - t_arrival))
-            if self.measure_stamp and hasattr(self.msg_classes[i], 'header'):
+        pubs, released, stamped = self.pubs, self.released, self.stamped
+        delay_msg, delay_pub = self._delay_msg, self.delay_pub
+        for t_arrival, (i, data) in self.link.pop_due(now):
+            pubs[i].publish(data)
+            released[i] += 1
+            delay_msg.data = now - t_arrival
+            delay_pub.publish(delay_msg)
+            if stamped[i]:
                 self._measure_stamp(i, data, now)
         self._arm(now)
 
     def _measure_stamp(self, i, data, now):
-        msg = deserialize_message(data, self.msg_classes[i])
-        stamp = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
+        stamp = header_stamp(data) if self.stamped[i] == _STAMP_FIRST else None
+        if stamp is None:
+            msg = deserialize_message(data, self.msg_classes[i])
+            stamp = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
         if stamp > 0.0:
             self.stamp_delays.append(now - stamp)
 
@@ -233,7 +256,7 @@ class Relay(Node):
         stamp = np.array(self.stamp_delays)
         out['stamp_delay_p50_s'] = float(np.percentile(stamp, 50)) if stamp.size else math.nan
         out['stamp_delay_p99_s'] = float(np.percentile(stamp, 99)) if stamp.size else math.nan
-        out['clock_resets'] = self.clock_resets
+        out['clock_resets'] = self.link.clock_resets
         for i, topic in enumerate(self.inputs):
             out[f'received[{topic}]'] = self.received[i]
             out[f'released[{topic}]'] = self.released[i]
