@@ -50,6 +50,8 @@ class ClosedLoop:
         self.feedback_delay = int(feedback_delay)
         self.prefill = prefill
         self.max_backlog = float(max_backlog)
+        self.clock_offset = 0.0          # hardware clock minus loop clock (s), run_until
+        self.observers = []              # called after each run_until that ran periods
         self.current = None              # the newest reading (undelayed)
         self._fed = deque()
         self.next_slot = None            # time (s) of the next period of run_until
@@ -78,14 +80,16 @@ class ClosedLoop:
     def run_until(self, now):
         """Run every period due by clock time ``now`` (s); return how many ran.
 
-        The first call starts the grid at ``now`` with the hardware aligned to it.
+        The first call starts the grid at ``now`` with the hardware aligned to it (hardware
+        time = loop time + ``clock_offset``); then the ``observers`` are called (e.g. a joint
+        state publisher).
         """
         period = self.period
         if self.next_slot is None or now - self.next_slot > self.max_backlog:
             if self.next_slot is not None:
                 self.dropped_periods += int((now - self.next_slot) / period)
             self.next_slot = now
-            self.hardware.align(now)
+            self.hardware.align(now + self.clock_offset)
         ran = 0
         while self.next_slot <= now + 1e-9:
             slot = self.next_slot
@@ -94,4 +98,7 @@ class ClosedLoop:
             self.step(slot)
             ran += 1
             self.next_slot = slot + period
+        if ran:
+            for observer in self.observers:
+                observer()
         return ran

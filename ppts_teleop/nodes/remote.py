@@ -24,6 +24,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
+from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
@@ -141,7 +142,7 @@ def _strict_json(value):
 class Remote(Node):
     """Remote controller node (module doc): ROS wiring of :class:`RemoteLoop`."""
 
-    def __init__(self, plant=None):
+    def __init__(self, hardware=None):
         super().__init__('remote')
         p = declare_params(self, PARAMS, cross_check=_cross_check)
         self.p = p
@@ -159,15 +160,29 @@ class Remote(Node):
         # Only the newest joint state matters: depth 1, best effort (no backlog to work off).
         newest = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                             history=HistoryPolicy.KEEP_LAST)
-        # plant: an in-process ScaraSim (remote_composed) advanced and commanded directly each
-        # period, as a ros2_control hardware interface is; else joint_states over DDS.
-        self.plant = plant
-        self.next_slot = None
-        self.late_slots = 0      # control periods run late, in catch-up (lockstep)
+        # hardware: an in-process SimHardware (remote_composed) read and written by a
+        # ClosedLoop every period, as ros2_control runs a hardware component; else
+        # joint_states over DDS. The loop runs the periods a late timer tick missed (lockstep);
+        # more than LOCKSTEP_CATCH_UP behind, the backlog is dropped.
+        self.closed_loop = None if hardware is None else ClosedLoop(
+            hardware, self._lockstep_update, self.loop.dt, max_backlog=LOCKSTEP_CATCH_UP)
         self.last_wall_tick = None
         self.tick_periods = deque(maxlen=20000)  # wall time between timer ticks (s)
-        self.dropped_slots = 0   # control periods dropped beyond LOCKSTEP_CATCH_UP
-        self.state_sub = None if plant is not None else self.create_subscription(
+        self._clock = self.get_clock()
+        self._zero = [0.0, 0.0]
+        # Published messages are reused: publish() serializes them at once.
+        self._effort = Float64MultiArray()
+        self._event = Float64MultiArray()
+        self._event.layout.dim = [MultiArrayDimension(label=EVENT_FIELDS, size=5, stride=5)]
+        n_state = len(STATE_FIELDS.split(','))
+        self._controller_state = Float64MultiArray()
+        self._controller_state.layout.dim = [MultiArrayDimension(label=STATE_FIELDS,
+                                                                 size=n_state, stride=n_state)]
+        self._desired = JointState(name=list(JOINT_NAMES))
+        self._names = None                    # joint_states name order seen last ...
+        self._index = [0, 1]                  # ... and the indices of JOINT_NAMES in it
+        self.state_decimation = p['state_decimation']
+        self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
         self.timer = self.create_timer(self.loop.dt, self.on_control)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
@@ -179,7 +194,7 @@ class Remote(Node):
                f'controller compensates {p["feedback_delay_steps"]} sample(s) of delay'))
 
     def _now(self):
-        now = self.get_clock().now().nanoseconds * 1e-9
+        now = self._clock.now().nanoseconds * 1e-9
         if self.epoch is None:
             self.epoch = now
         return now - self.epoch
@@ -206,7 +221,11 @@ class Remote(Node):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
         now = self._now()
         try:
-            index = [list(msg.name).index(name) for name in JOINT_NAMES] if msg.name else [0, 1]
+            names = msg.name
+            if names != self._names:
+                self._index = [names.index(name) for name in JOINT_NAMES] if names else [0, 1]
+                self._names = names
+            index = self._index
             x1 = [msg.position[i] for i in index]
             x2 = [msg.velocity[i] for i in index]
             effort = [msg.effort[i] for i in index] if len(msg.effort) == len(msg.position) \
@@ -229,36 +248,28 @@ class Remote(Node):
 
     def _control(self):
         now = self._now()
-        if self.plant is None:
+        closed = self.closed_loop
+        if closed is None:
             self._period(now)
             return
         if self.last_wall_tick is not None:
             self.tick_periods.append(now - self.last_wall_tick)
         self.last_wall_tick = now
-        # In-process plant: plant and controller advance together on the control grid, so a
-        # late timer tick runs the periods it missed (lockstep, as a simulated robot under
-        # ros2_control can); more than LOCKSTEP_CATCH_UP behind, the backlog is dropped.
-        if self.next_slot is None or now - self.next_slot > LOCKSTEP_CATCH_UP:
-            if self.next_slot is not None:
-                self.dropped_slots += int((now - self.next_slot) / self.loop.dt)
-            self.next_slot = now
-        while self.next_slot <= now + 1e-9:
-            slot = self.next_slot
-            if now - slot >= self.loop.dt:
-                self.late_slots += 1
-            if self.plant.advance(slot + self.epoch):
-                stamp, q, v, effort = self.plant.state()
-                self.loop.on_feedback(slot, stamp - self.epoch, q, v, effort)
-            self._period(slot)
-            self.next_slot = slot + self.loop.dt
-        self.plant.publish_state()
+        closed.clock_offset = self.epoch   # the hardware runs on the node clock (s)
+        closed.run_until(now)
+
+    def _lockstep_update(self, now, reading):
+        """Run one period of the composed layout: feedback in, the command to write out."""
+        self.loop.on_feedback(now, reading.t - self.epoch, reading.q, reading.dq, reading.effort)
+        tick = self._period(now)
+        if tick.send_zero:
+            return self._zero
+        return tick.u if tick.publish else None
 
     def _period(self, now):
         tick = self.loop.control(now)
-        if self.plant is not None and (tick.send_zero or tick.publish):
-            self.plant.apply([0.0, 0.0] if tick.send_zero else tick.u, at=now + self.epoch)
         if tick.send_zero:
-            self.effort_pub.publish(Float64MultiArray(data=[0.0, 0.0]))
+            self._publish_effort(self._zero)
             self.get_logger().warn('joint_states stale: published zero effort, holding',
                                    throttle_duration_sec=1.0)
         if tick.started is not None:
@@ -269,39 +280,47 @@ class Remote(Node):
                     f'|z1(0)| = {tick.started:.4f} rad exceeds initial_error_bound = '
                     f'{self.p["initial_error_bound"]} rad: T was checked for a smaller error')
         if tick.step is None:
-            return
+            return tick
         if tick.publish:
-            self.effort_pub.publish(Float64MultiArray(data=[float(v) for v in tick.u]))
+            self._publish_effort(tick.u.tolist())
             self._publish_event(tick.t, tick.fired)
-        if self.loop.stats.control_periods % self.p['state_decimation'] == 0:
+        if self.loop.stats.control_periods % self.state_decimation == 0:
             self._publish_state(tick)
+        return tick
+
+    def _publish_effort(self, u):
+        msg = self._effort
+        msg.data = u
+        self.effort_pub.publish(msg)
 
     def _publish_event(self, t, fired):
         inter = self.loop.inter_event(t, fired)
-        msg = Float64MultiArray(data=[t, float(fired[0]), float(fired[1]), *inter])
-        msg.layout.dim = [MultiArrayDimension(label=EVENT_FIELDS, size=5, stride=5)]
+        msg = self._event
+        msg.data = [t, float(fired[0]), float(fired[1]), *inter]
         self.event_pub.publish(msg)
 
     def _publish_state(self, tick):
         ref, step, u, fired = tick.ref, tick.step, tick.u, tick.fired
         data = [tick.t, *ref.x1d, *self.loop.x1, *step.e1, *step.e2, *step.z1, float(step.kc),
                 *step.lower, *step.upper, *step.tau, *u, float(fired[0]), float(fired[1])]
-        msg = Float64MultiArray(data=[float(v) for v in data])
-        msg.layout.dim = [MultiArrayDimension(label=STATE_FIELDS, size=len(data),
-                                              stride=len(data))]
+        msg = self._controller_state
+        msg.data = [float(v) for v in data]
         self.state_pub.publish(msg)
-        desired = JointState(name=list(JOINT_NAMES), position=ref.x1d.tolist(),
-                             velocity=ref.dx1d.tolist(), effort=ref.ddx1d.tolist())
-        desired.header.stamp = self.get_clock().now().to_msg()
+        desired = self._desired
+        desired.position = ref.x1d.tolist()
+        desired.velocity = ref.dx1d.tolist()
+        desired.effort = ref.ddx1d.tolist()
+        desired.header.stamp = self._clock.now().to_msg()
         self.desired_pub.publish(desired)
 
     def summary(self):
         """Figures of the run so far (SI units) as a dict."""
         summary = self.loop.summary()
-        summary['layout'] = 'composed (lockstep plant)' if self.plant is not None else 'separate'
-        summary['lockstep_late_periods'] = self.late_slots
-        summary['lockstep_dropped_periods'] = self.dropped_slots
-        if self.plant is not None:  # the loop's own periods are on the grid: the timer's here
+        closed = self.closed_loop
+        summary['layout'] = 'composed (lockstep plant)' if closed is not None else 'separate'
+        summary['lockstep_late_periods'] = 0 if closed is None else closed.late_periods
+        summary['lockstep_dropped_periods'] = 0 if closed is None else closed.dropped_periods
+        if closed is not None:  # the loop's own periods are on the grid: the timer's here
             summary['timer_period_p50'] = RunStats.percentile(self.tick_periods, 50)
             summary['timer_period_p99'] = RunStats.percentile(self.tick_periods, 99)
         return summary

@@ -12,19 +12,17 @@ integrated with fixed steps ``integration_step`` up to the clock's now, and the 
 with the simulated time it belongs to. A late tick catches up at most ``max_catch_up`` seconds;
 older backlog is dropped and counted (the simulation then runs slower than the clock).
 """
-from collections import deque
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from rclpy.node import Node
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+from ppts_teleop.core.sim_hardware import SimHardware
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
@@ -71,33 +69,13 @@ def _cross_check(values):
     return None
 
 
-class SeededDisturbance:
-    """f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals."""
-
-    def __init__(self, amplitude, frequency, noise_std, seed, hold=1e-3):
-        self.amplitude = np.asarray(amplitude, dtype=float)
-        self.frequency = np.asarray(frequency, dtype=float)
-        self.noise_std = float(noise_std)
-        self.hold = hold
-        self._rng = np.random.default_rng(seed)
-        self._k = -1
-        self._noise = np.zeros(self.amplitude.size)
-
-    def active(self):
-        """Return True when the disturbance is not identically zero."""
-        return bool(np.any(self.amplitude != 0.0) or self.noise_std > 0.0)
-
-    def __call__(self, t):
-        """Disturbance torque (N m) at plant time t (s)."""
-        k = int(math.floor(t / self.hold))
-        if self.noise_std > 0.0 and k != self._k:
-            self._noise = self._rng.normal(0.0, self.noise_std, self.amplitude.size)
-            self._k = k
-        return self.amplitude * np.sin(self.frequency * t) + self._noise
-
-
 class ScaraSim(Node):
-    """Forward-dynamics simulation of the SCARA driven by effort commands (module doc)."""
+    """ROS face of a :class:`SimHardware`: effort commands in, joint_states out (module doc).
+
+    driven: the hardware is advanced by a composed remote's closed loop (remote_composed),
+    which also publishes the state after each of its runs; this node then neither subscribes
+    to commands nor integrates.
+    """
 
     def __init__(self, driven=False):
         super().__init__('scara_sim')
@@ -105,27 +83,17 @@ class ScaraSim(Node):
         self.model = RobotModel.from_urdf(urdf_path(p['urdf']))
         if self.model.nq != len(JOINT_NAMES):
             raise ConfigError(f'{p["urdf"]} has {self.model.nq} joints, expected 2')
-        limit = np.asarray(p['effort_limit'], dtype=float)
-        self.effort_limit = limit
-        disturbance = SeededDisturbance(p['disturbance_amplitude'], p['disturbance_frequency'],
-                                        p['disturbance_noise_std'], p['disturbance_seed'])
-        self.plant = Plant(self.model, p['integration_step'], effort_limit=limit,
-                           disturbance=disturbance if disturbance.active() else None)
-        self.plant.reset(p['initial_position'], p['initial_velocity'], 0.0)
+        self.hardware = SimHardware.from_params(self.model, p)
+        self.plant = self.hardware.plant
+        self.effort_limit = np.asarray(p['effort_limit'], dtype=float)
         self.dt = float(p['integration_step'])
-        self.max_catch_up = float(p['max_catch_up'])
-        self.u = np.zeros(self.model.nq)
-        self.pending = deque()  # (arrival time s, torque N m) not yet applied
-        self.t_origin = None  # clock time (s) of plant time 0
-        self.stats = {'commands_received': 0, 'commands_rejected': 0, 'states_published': 0,
-                      'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0,
-                      'saturated_commands': 0}
+        self.states_published = 0
+        self._clock = self.get_clock()
+        self._state = JointState(name=list(JOINT_NAMES))  # reused: publish() serializes
         self.state_pub = self.create_publisher(JointState, 'joint_states', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.driven = driven
         if driven:
-            # In-process: the remote advances the plant, hands it commands and has it publish
-            # joint_states after each control tick (see remote_composed).
             self.command_sub = None
             self.timer = None
         else:
@@ -135,99 +103,55 @@ class ScaraSim(Node):
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
         self.get_logger().info(
             f'scara_sim: {self.model.name}, {p["publish_rate"]:.0f} Hz, RK4 step {self.dt:g} s, '
-            f'effort limit {limit.tolist()} N m, q0 {list(p["initial_position"])} rad')
+            f'effort limit {self.effort_limit.tolist()} N m, '
+            f'q0 {list(p["initial_position"])} rad')
+
+    def _now(self):
+        return self._clock.now().nanoseconds * 1e-9
 
     def on_command(self, msg):
-        """Accept a finite torque command of the right length, else count and keep the last."""
-        self.apply(msg.data)
-
-    def apply(self, command, at=None):
-        """Hold the torque ``command`` (N m) from clock time ``at`` (s; default now) on.
-
-        A bad command is counted and ignored.
-        """
-        data = np.asarray(list(command), dtype=float)
-        if data.size != self.model.nq or not np.all(np.isfinite(data)):
-            self.stats['commands_rejected'] += 1
+        """Hold a finite torque command of the right length from its arrival on, else count it."""
+        if not self.hardware.write(msg.data, at=self._now()):
             self.get_logger().warn(
-                f'rejected effort command {list(command)} (need {self.model.nq} finite values); '
-                f'{self.stats["commands_rejected"]} so far', throttle_duration_sec=1.0)
-            return
-        self.stats['commands_received'] += 1
-        if np.any(np.abs(data) > self.effort_limit):
-            self.stats['saturated_commands'] += 1
-        # Applied from its arrival time on, also when the next tick integrates a backlog.
-        arrival = self.get_clock().now().nanoseconds * 1e-9 if at is None else at
-        self.pending.append((arrival, data))
+                f'rejected effort command {list(msg.data)} (need {self.model.nq} finite '
+                f'values); {self.hardware.stats["commands_rejected"]} so far',
+                throttle_duration_sec=1.0)
 
     def on_tick(self):
         """Integrate the plant up to the clock's now and publish the state."""
         try:
-            self._tick()
+            now = self._now()
+            if now <= 0.0:
+                return  # use_sim_time without /clock yet
+            self.hardware.advance(now)
+            self.publish_state()
         except Exception:
             if self.context.ok():
                 raise
             # Ctrl-C shut the context down while this tick was publishing: nothing to do.
 
-    def _tick(self):
-        if self.advance():
-            self.publish_state()
-
-    def advance(self, now=None):
-        """Integrate the plant up to clock time ``now`` (s; default the clock's now).
-
-        False before the clock runs.
-        """
-        if now is None:
-            now = self.get_clock().now().nanoseconds * 1e-9
-        if now <= 0.0:
-            return False  # use_sim_time without /clock yet
-        if self.t_origin is None or now < self.t_origin + self.plant.t - 1.0:
-            self.t_origin = now - self.plant.t  # first tick, or the clock jumped back
-        behind = now - (self.t_origin + self.plant.t)
-        if behind > self.max_catch_up:
-            self.stats['late_ticks'] += 1
-            self.stats['dropped_time'] += behind - self.max_catch_up
-            self.t_origin += behind - self.max_catch_up
-            behind = self.max_catch_up
-        steps = int(math.floor(behind / self.dt + 1e-6))
-        pending = self.pending
-        for _ in range(steps):
-            t_step = self.t_origin + self.plant.t
-            while pending and pending[0][0] <= t_step + 1e-9:
-                self.u = pending.popleft()[1]
-            self.plant.step(self.u)
-        while pending and pending[0][0] <= now + 1e-9:
-            self.u = pending.popleft()[1]
-        self.stats['plant_steps'] += steps
-        return True
-
-    def state(self):
-        """Return (stamp s on the node clock, q rad, v rad/s, applied effort N m) of the plant."""
-        return (self.t_origin + self.plant.t, self.plant.q.copy(), self.plant.v.copy(),
-                np.clip(self.u, -self.effort_limit, self.effort_limit))
-
     def publish_state(self):
-        """Publish the plant state stamped with the simulated time it belongs to."""
-        if self.t_origin is None:
-            return  # the clock has not run yet
-        msg = JointState()
-        msg.header.stamp = Time(nanoseconds=int(round((self.t_origin + self.plant.t) * 1e9)),
-                                clock_type=self.get_clock().clock_type).to_msg()
-        msg.name = list(JOINT_NAMES)
-        msg.position = self.plant.q.tolist()
-        msg.velocity = self.plant.v.tolist()
-        msg.effort = np.clip(self.u, -self.effort_limit, self.effort_limit).tolist()
+        """Publish the hardware's joint state stamped with the simulated time it belongs to."""
+        reading = self.hardware.read()
+        if reading.t != reading.t:
+            return  # the clock has not run yet (NaN time)
+        msg = self._state
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(int(round(reading.t * 1e9)), 1_000_000_000)
+        msg.position = reading.q.tolist()
+        msg.velocity = reading.dq.tolist()
+        msg.effort = reading.effort.tolist()
         self.state_pub.publish(msg)
-        self.stats['states_published'] += 1
+        self.states_published += 1
 
     def on_diagnostics(self):
         """Publish counters on /diagnostics."""
         status = DiagnosticStatus(name=f'{self.get_name()}: simulation', hardware_id='scara_sim')
-        bad = self.stats['commands_rejected'] > 0 or self.stats['late_ticks'] > 0
+        values = dict(self.hardware.stats)
+        bad = values['commands_rejected'] > 0 or values['late_ticks'] > 0
         status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
         status.message = 'rejected commands or late ticks' if bad else 'ok'
-        values = dict(self.stats)
+        values['states_published'] = self.states_published
         values['sim_time'] = self.plant.t
         values['q'] = self.plant.q.tolist()
         values['v'] = self.plant.v.tolist()
