@@ -110,7 +110,7 @@ class SimHardware:
         values; the previous command is then kept.
         """
         data = np.array(effort, dtype=float)
-        if data.shape != (self.nq,) or not math.isfinite(float(data.sum())):
+        if data.shape != (self.nq,) or not np.isfinite(data).all():
             self.stats['commands_rejected'] += 1
             return False
         self.stats['commands_received'] += 1

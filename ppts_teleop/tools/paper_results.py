@@ -23,6 +23,7 @@ from ppts_teleop.core.comparison import (ComparisonConfig, ComparisonController,
                                          FiniteTimePerformance)
 from ppts_teleop.core.controller_paper import PaperConfig, PaperController
 from ppts_teleop.core.plant import Plant
+from ppts_teleop.core.sim_hardware import SimHardware
 from ppts_teleop.core.simulator import simulate
 from ppts_teleop.core.trigger import EventTrigger
 from ppts_teleop.tools.launcher import strip_ros_args
@@ -136,6 +137,7 @@ def run_case(mode, T, t_end, seed, model, constraint=PAPER_CONSTRAINT, x1_0=pr.X
         ctl, eps = ComparisonController(model=model), float('nan')
     plant = Plant(model, dt_plant, disturbance=pr.PaperDisturbance(seed=seed))
     plant.reset(x1_0, x2_0)
+    hardware = SimHardware(plant, origin=0.0)
     trig = EventTrigger([trigger[0]] * 2, [trigger[1]] * 2) if trigger else None
     trace = []
 
@@ -151,7 +153,7 @@ def run_case(mode, T, t_end, seed, model, constraint=PAPER_CONSTRAINT, x1_0=pr.X
                           'z1': float(np.linalg.norm(st.z1))})
 
     started = time.monotonic()
-    res = simulate(ctl, plant, pr.paper_reference, trig, t_end=t_end, dt_control=dt_control,
+    res = simulate(ctl, hardware, pr.paper_reference, trig, t_end=t_end, dt_control=dt_control,
                    constraint=bias, on_step=on_step)
     run = Run(mode, T, res, ctl, trig, eps, time.monotonic() - started, trace, bias)
     run.trigger = trigger

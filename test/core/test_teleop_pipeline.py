@@ -72,3 +72,18 @@ def test_master_stops_when_both_hands_are_silent(params):
     m = params[0]
     assert master.tick(0.01) is not None and master.active == ('left', 'right')
     assert master.tick(m['hand_timeout'] + 0.01) is None and master.active == ()
+
+
+def test_a_disturbed_plant_replays_repeatably(params):
+    """The scara_sim disturbance enters the replay: repeatable, and it moves the plant."""
+    master, relay, remote, sim = params
+    disturbed = dict(sim, disturbance_amplitude=[3.0, 1.5], disturbance_noise_std=0.5,
+                     disturbance_seed=7)
+    samples = operator_samples(1.0)
+    runs = [TeleopPipeline(master, relay, remote, cfg).run(samples, t_end=1.5)
+            for cfg in (sim, disturbed, disturbed)]
+    np.testing.assert_array_equal(runs[1].q, runs[2].q)
+    np.testing.assert_array_equal(runs[1].u, runs[2].u)
+    assert runs[1].q.shape == runs[0].q.shape
+    assert np.abs(runs[1].q - runs[0].q).max() > 1e-6
+    assert runs[1].summary['constraint_violations'] == 0
