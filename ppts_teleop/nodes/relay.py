@@ -32,11 +32,10 @@ from rclpy.time import Time
 from std_msgs.msg import Float64
 
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.relay_loop import RelayLoop
+from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
 from ppts_teleop.nodes.params import Param, declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
-_IDLE_PERIOD_S = 1.0
 _STAMP_LE = struct.Struct('<iI')   # builtin_interfaces/Time (sec, nanosec) in CDR
 _STAMP_BE = struct.Struct('>iI')
 
@@ -165,7 +164,7 @@ class Relay(Node):
         self._delay_msg = Float64()            # reused: publish() serializes at once
         self.delay_pub = self.create_publisher(Float64, 'relay/achieved_delay', 100)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.release_timer = self.create_timer(_IDLE_PERIOD_S, self.on_release)
+        self.release_timer = self.create_timer(IDLE_PERIOD, self.on_release)
         self.armed_at = None
         for i in range(len(inputs)):
             if self.type_names[i] is not None:

@@ -21,7 +21,7 @@ def hardware():
 
 @pytest.mark.parametrize('delay,prefill', [(0, False), (2, False), (2, True)])
 def test_feedback_is_delivered_delay_periods_late(hardware, delay, prefill):
-    """update at period k sees the reading of period k - delay (None or the first before)."""
+    """At period k the update sees the reading of period k - delay (or None / the first)."""
     seen = []
 
     def update(now, reading):

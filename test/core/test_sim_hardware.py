@@ -87,8 +87,8 @@ def test_seeded_disturbance_and_from_params(model):
     ts = np.arange(0.0, 0.01, 2.5e-4)
     fa = np.array([a(t) for t in ts])
     np.testing.assert_array_equal(fa, [b(t) for t in ts])
-    np.testing.assert_allclose(fa[0], fa[1] - [np.sin(8.0 * ts[1]) - np.sin(0.0),
-                                                   0.5 * np.sin(10.0 * ts[1])])
+    swing = [np.sin(8.0 * ts[1]), 0.5 * np.sin(10.0 * ts[1])]   # the noise is held 1 ms
+    np.testing.assert_allclose(fa[1] - fa[0], swing)
     assert not SeededDisturbance([0.0, 0.0], [1.0, 1.0], 0.0, 0).active()
     p = {'integration_step': DT, 'effort_limit': LIMIT, 'initial_position': Q0,
          'initial_velocity': V0, 'disturbance_amplitude': [0.0, 0.0],
