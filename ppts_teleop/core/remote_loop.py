@@ -127,6 +127,8 @@ class RemoteLoop:
     def __init__(self, p):
         self.p = dict(p)
         self.dt = 1.0 / p['control_rate']
+        self.feedback_max_age = float(p['feedback_max_age'])   # s
+        self.feedback_prediction = bool(p['feedback_prediction'])
         self.model = RobotModel.from_urdf(urdf_path(p['urdf']))
         self.scara = Scara(urdf_path(p['urdf']), margin=p['workspace_margin'], elbow=p['elbow'])
         self.wmap = WorkspaceMap(scale=p['workspace_scale'], yaw=p['workspace_yaw'],
@@ -220,13 +222,13 @@ class RemoteLoop:
         tick.t = t
         age = now - self.feedback_stamp
         self.stats.feedback_age.append(age)
-        if age > self.p['feedback_max_age']:
+        if age > self.feedback_max_age:
             # Old state (the plant or this process was descheduled): hold the output.
             self.stats.skipped_periods += 1
             return tick
         self._check_measured()
         x1, x2 = self.x1, self.x2
-        if self.p['feedback_prediction']:
+        if self.feedback_prediction:
             # To the time the reference belongs to (the generator's step grid, <= now).
             x1, x2 = self.predictor.predict(x1, x2, self.feedback_effort, self.feedback_stamp,
                                             self.reference.t, self.sent)
