@@ -40,6 +40,7 @@ class ClosedLoop:
 
     def __init__(self, hardware, update, period, feedback_delay=0, prefill=False,
                  max_backlog=math.inf):
+        """Set up the loop (see the class docstring)."""
         if feedback_delay < 0:
             raise ValueError('feedback_delay must be >= 0')
         self.hardware = hardware

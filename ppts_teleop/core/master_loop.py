@@ -27,6 +27,7 @@ class MasterLoop:
     """Fusion and command of the master for parameter values ``m`` (module docstring)."""
 
     def __init__(self, m):
+        """Build the fusion and the command mapping from ``m``."""
         self.fusion = HandFusion(fusion_config(m))
         self.period = 1.0 / m['rate']                 # s
         self.horizon = float(m['prediction_horizon'])  # s

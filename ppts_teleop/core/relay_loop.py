@@ -28,6 +28,7 @@ class RelayLoop:
     """Delay line of the relay for parameter values ``r`` (module docstring)."""
 
     def __init__(self, r):
+        """Build the delay line from ``r``."""
         self.line = DelayLine(delay_config(r))
         self.last_now = None
         self.clock_resets = 0

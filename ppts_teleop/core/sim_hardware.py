@@ -27,6 +27,7 @@ class SeededDisturbance:
     """f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals."""
 
     def __init__(self, amplitude, frequency, noise_std, seed, hold=1e-3):
+        """Amplitude A (N m), frequency w (rad/s), noise std (N m), seed, hold (s)."""
         self.amplitude = np.asarray(amplitude, dtype=float)
         self.frequency = np.asarray(frequency, dtype=float)
         self.noise_std = float(noise_std)
@@ -70,6 +71,7 @@ class SimHardware:
     """
 
     def __init__(self, plant, origin=None, max_catch_up=math.inf):
+        """Wrap ``plant`` (see the class docstring)."""
         self.plant = plant
         self.nq = plant.nq
         self.dt = plant.dt
