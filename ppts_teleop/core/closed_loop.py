@@ -52,7 +52,7 @@ class ClosedLoop:
         self.prefill = prefill
         self.max_backlog = float(max_backlog)
         self.clock_offset = 0.0          # hardware clock minus loop clock (s), run_until
-        self.observers = []              # called after each run_until that ran periods
+        self.observers = []              # observer(reading) after each run_until that ran
         self.current = None              # the newest reading (undelayed)
         self._fed = deque()
         self.next_slot = None            # time (s) of the next period of run_until
@@ -82,8 +82,8 @@ class ClosedLoop:
         """Run every period due by clock time ``now`` (s); return how many ran.
 
         The first call starts the grid at ``now`` with the hardware aligned to it (hardware
-        time = loop time + ``clock_offset``); then the ``observers`` are called (e.g. a joint
-        state publisher).
+        time = loop time + ``clock_offset``); then each of ``observers`` is called with the
+        reading of the last period run (e.g. a joint state publisher).
         """
         period = self.period
         if self.next_slot is None or now - self.next_slot > self.max_backlog:
@@ -101,5 +101,5 @@ class ClosedLoop:
             self.next_slot = slot + period
         if ran:
             for observer in self.observers:
-                observer()
+                observer(self.current)
         return ran

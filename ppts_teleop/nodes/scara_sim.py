@@ -73,8 +73,8 @@ class ScaraSim(Node):
     """ROS face of a :class:`SimHardware`: effort commands in, joint_states out (module doc).
 
     driven: the hardware is advanced by a composed remote's closed loop (remote_composed),
-    which also publishes the state after each of its runs; this node then neither subscribes
-    to commands nor integrates.
+    which has :meth:`publish_state` publish the state of its last period after each of its
+    runs; this node then neither subscribes to commands nor integrates.
     """
 
     def __init__(self, driven=False):
@@ -130,9 +130,10 @@ class ScaraSim(Node):
                 raise
             # Ctrl-C shut the context down while this tick was publishing: nothing to do.
 
-    def publish_state(self):
-        """Publish the hardware's joint state stamped with the simulated time it belongs to."""
-        reading = self.hardware.read()
+    def publish_state(self, reading=None):
+        """Publish ``reading`` (default: the hardware's now), stamped with the time of it."""
+        if reading is None:
+            reading = self.hardware.read()
         if reading.t != reading.t:
             return  # the clock has not run yet (NaN time)
         msg = self._state

@@ -52,11 +52,12 @@ def test_run_until_catches_up_and_drops_a_long_backlog(hardware):
     """Periods missed by a late call run in order; beyond max_backlog they are dropped."""
     slots, published = [], []
     loop = ClosedLoop(hardware, lambda now, r: slots.append(now), PERIOD, max_backlog=0.01)
-    loop.observers.append(lambda: published.append(len(slots)))
+    loop.observers.append(lambda reading: published.append((len(slots), reading.t)))
     loop.clock_offset = 50.0
     assert loop.run_until(10.0) == 1
     assert hardware.read().t == pytest.approx(50.0 + 10.0 + PERIOD)
     assert loop.run_until(10.0035) == 3 and loop.late_periods == 2
     assert slots[1:] == pytest.approx([10.001, 10.002, 10.003])
     assert loop.run_until(11.0) == 1 and loop.dropped_periods == 996
-    assert published == [1, 4, 5]
+    assert [n for n, _ in published] == [1, 4, 5]
+    assert [t - 50.0 for _, t in published] == pytest.approx([10.0, 10.003, 11.0])
