@@ -4,6 +4,8 @@ Timeline of one controller sample k (t_k = t0 + k dt_control): the controller se
 measured ``feedback_delay_steps`` samples earlier, returns tau; the trigger (if any) turns it into
 the held command u; the plant then runs dt_control/dt_plant RK4 steps with u held (zero-order
 hold), and the constraint lower(t) < e1(t) < upper(t) is checked after EVERY plant step.
+The loop is :class:`~ppts_teleop.core.closed_loop.ClosedLoop` over a :class:`~ppts_teleop.core.
+sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 """
 
 import math

@@ -1,12 +1,15 @@
 """Deterministic replay: operator samples through fusion, delay, IK, controller and plant, no DDS.
 
-:class:`TeleopPipeline` advances the whole teleoperation chain in fixed control steps on bag time:
-hand samples enter the Kalman fusion when they arrived (bag receive time) at their header stamps;
-every master period the fused command goes into the delay line; released commands reach the
-remote's :class:`~ppts_teleop.core.remote_loop.RemoteLoop`; the plant is integrated under the
-zero-order-held effort command and fed back ``feedback_delay`` control periods late (default
-one: the DDS hop between plant and remote, which the live remote predicts over). The same
-inputs give the same outputs, bit for bit, on one machine.
+:class:`TeleopPipeline` advances the whole teleoperation chain in fixed control steps on bag time,
+with the nodes' own core classes: hand samples enter the master's :class:`~ppts_teleop.core.
+master_loop.MasterLoop` when they arrived (bag receive time) at their header stamps; every master
+period its command goes into the relay's :class:`~ppts_teleop.core.relay_loop.RelayLoop`;
+released commands reach the remote's :class:`~ppts_teleop.core.remote_loop.RemoteLoop`; the
+plant is a :class:`~ppts_teleop.core.sim_hardware.SimHardware` built from the ``scara_sim``
+parameters (disturbance included), integrated under the zero-order-held effort command and fed
+back ``feedback_delay`` control periods late (default one: the DDS hop between plant and remote,
+which the live remote predicts over), all in one :class:`~ppts_teleop.core.closed_loop.
+ClosedLoop`. The same inputs give the same outputs, bit for bit, on one machine.
 """
 from dataclasses import dataclass, field
 import math
