@@ -65,8 +65,11 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 import pinocchio as pin
 
+from ppts_teleop.core import controller_kernel as _ck
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
+from ppts_teleop.core.dynamics2 import Planar2
 from ppts_teleop.core.errors import ConfigError, InadmissibleSettlingTime
+from ppts_teleop.core.numerics import use_compiled
 from ppts_teleop.core.sigma import PPTSDesign
 
 __all__ = ['ControlStep', 'PracticalConfig', 'PracticalController']
@@ -289,10 +292,13 @@ class PracticalController:
 
     ``model`` is a RobotModel (pinocchio); needed when ``model_based`` or the default torque
     limit or ``min_settling_time`` is used.  Raises InadmissibleSettlingTime if T is below
-    :meth:`min_settling_time` (unless ``check_settling_time`` is False).
+    :meth:`min_settling_time` (unless ``check_settling_time`` is False).  ``compiled``: run
+    ``step`` by the numba kernel of ``controller_kernel`` where it covers the configuration
+    (None: unless PPTS_NUMERICS=reference; False: this NumPy/pinocchio reference); the
+    attribute ``compiled`` tells which path runs.
     """
 
-    def __init__(self, config, model=None):
+    def __init__(self, config, model=None, compiled=None):
         if isinstance(config, dict):
             config = PracticalConfig.from_dict(config)
         self.config = cfg = config
@@ -330,6 +336,11 @@ class PracticalController:
             self._pm = model.model
             self._pd = model.model.createData()
         self._il = np.tril_indices(n, -1)
+        planar2 = Planar2.identify(model) if model is not None and use_compiled(compiled) else None
+        self.compiled = planar2 is not None and _ck.supports(self, planar2)
+        if self.compiled:
+            self._kp = _ck.pack(self, planar2, _H, _R_MAX, _S_MAX)
+            self._ks = np.zeros(_ck.N_STATE)
         self.reset(0.0)
         if cfg.check_settling_time:
             t_min = self.min_settling_time()
@@ -428,6 +439,9 @@ class PracticalController:
         self._last_t = None
         self.saturated = 0
         self.steps = 0
+        if self.compiled:
+            self._ks[:] = 0.0
+            self._ks[_ck.S_T0] = self.t0
 
     # ----------------------------------------------------------------- time functions
     def _time_terms(self, t):
@@ -539,6 +553,8 @@ class PracticalController:
     # ----------------------------------------------------------------- step
     def step(self, t, x1, x2, ref):
         """Compute tau (N m) at time t (s) from joint angles x1 (rad), velocities x2 (rad/s)."""
+        if self.compiled:
+            return self._step_compiled(t, x1, x2, ref)
         cfg = self.config
         x1 = np.asarray(x1, dtype=float)
         x2 = np.asarray(x2, dtype=float)
@@ -580,11 +596,34 @@ class PracticalController:
                            {'xi1': xi1, 'z2': z2, 'k2': k2, 'g1': g1,
                             'iota1': math.sqrt(abs(iota2)), 'f_hat': self.f_hat})
 
+    def _step_compiled(self, t, x1, x2, ref):
+        """:meth:`step` by ``controller_kernel.practical_step2`` (same arithmetic)."""
+        asarray = np.asarray
+        out, kc, rho, sg, xi1, k2, g1, iota1, saturated = _ck.practical_step2(
+            float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
+            asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
+            asarray(ref.ddx1d, dtype=float), self._ks, self._kp)
+        if saturated:
+            self.saturated += 1
+        self.steps += 1
+        self._last_t = t
+        self.f_hat = f_hat = out[16:18]
+        return ControlStep(out[0:2], out[2:4], out[4:6], out[6:8], kc, out[8:10], out[10:12],
+                           out[12:14], rho, sg, {'xi1': xi1, 'z2': out[14:16], 'k2': k2,
+                                                 'g1': g1, 'iota1': iota1, 'f_hat': f_hat})
+
     def applied(self, u):
         """Tell the controller the command actually held (after the trigger), for the predictor.
 
         Call once per step after ``step``; without it the predictor assumes tau was applied.
         """
+        if self.compiled:
+            ks = self._ks
+            n = int(ks[_ck.S_HIST_N])
+            if n:
+                j = _ck.S_HIST + 2 * n - 2
+                ks[j], ks[j + 1] = float(u[0]), float(u[1])
+            return
         if self._tau_hist:
             self._tau_hist[-1] = np.array(u, dtype=float)
 

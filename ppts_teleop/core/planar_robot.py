@@ -79,6 +79,8 @@ class PaperDisturbance:
         self._w = np.empty((0, 2))
         self._wl = []
         self._n = 0
+        self._amp2 = np.array([self.amplitude, self.amplitude])
+        self._freq2 = np.array([8.0, 10.0])
 
     def _block(self, k):
         while k >= len(self._w):
@@ -91,6 +93,16 @@ class PaperDisturbance:
     def __call__(self, t):
         """Return f(t) (N m) as a numpy array."""
         return np.array(self.pair(t))
+
+    def sinusoid_noise(self, t_end):
+        """(amplitude, frequency, hold, noise table) of f up to t_end (s), for the compiled plant.
+
+        f_j(t) = amplitude_j sin(frequency_j t) + table[k, j] with k = int(t / hold + 1e-9).
+        """
+        k = int(t_end / self.hold + 1e-9) + 1
+        if k >= self._n:
+            self._block(k)
+        return self._amp2, self._freq2, self.hold, self._w
 
     def pair(self, t):
         """Return f(t) (N m) as a tuple of two floats (fast path of the plant)."""

@@ -4,14 +4,18 @@
 over the step (the same zero-order hold as the command).  ``effort_limit`` clips u (N m).
 For 2-joint arms with parallel axes (planar robot, SCARA) the dynamics are identified once in
 closed form and checked against pinocchio (``fast=True``); otherwise pinocchio's ABA is used.
+The closed form runs as a compiled kernel (``compiled``, default: see ``core.numerics``); the
+Python loop below is its reference.  A disturbance with a ``sinusoid_noise(t_end)`` method
+(amplitude, frequency, hold, noise table; see ``dynamics2.rk4_run2``) is evaluated inside the
+kernel; any other callable is evaluated here, once per plant step.
 """
-
-import math
 
 import numpy as np
 import pinocchio as pin
 
+from ppts_teleop.core.dynamics2 import Planar2 as _Planar2, rk4_run2
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.numerics import use_compiled
 
 __all__ = ['Plant']
 
@@ -19,7 +23,7 @@ __all__ = ['Plant']
 class Plant:
     """Plant of a RobotModel integrated with classical RK4 at a fixed step dt (s)."""
 
-    def __init__(self, model, dt, effort_limit=None, disturbance=None, fast=True):
+    def __init__(self, model, dt, effort_limit=None, disturbance=None, fast=True, compiled=None):
         if not (dt > 0.0):
             raise ConfigError(f'plant dt must be positive, got {dt!r}')
         self.model = model
@@ -37,6 +41,14 @@ class Plant:
         self._pd = model.model.createData()
         self._fast = _Planar2.identify(model) if fast else None
         self._accel = self._fast.accel_fn() if self._fast is not None else None
+        self.compiled = self._fast is not None and use_compiled(compiled)
+        if self.compiled:
+            self._k = self._fast.k
+            self._lim = (np.full(2, np.inf) if self.effort_limit is None
+                         else self.effort_limit.copy())
+            self._no_q = np.empty((0, 2))
+            self._no_table = np.empty((0, 2))
+            self._two = np.zeros(2)
         self.reset(np.zeros(self.nq), np.zeros(self.nq))
 
     def reset(self, q, v, t=0.0):
@@ -49,6 +61,8 @@ class Plant:
 
     def run(self, u, n_steps, q_out=None):
         """Advance n_steps holding u (N m); q after step i goes to q_out[i]; return (q, v)."""
+        if self.compiled:
+            return self._run_compiled(u, n_steps, q_out)
         if self._fast is None:
             for i in range(n_steps):
                 self.step(u)
@@ -94,8 +108,44 @@ class Plant:
         self.last_u = u
         return self.q, self.v
 
+    def _run_compiled(self, u, n_steps, q_out):
+        """Plant.run by the rk4_run2 kernel (same arithmetic as the loop in :meth:`run`)."""
+        u = np.asarray(u, dtype=float)
+        dist = self.disturbance
+        mode, amp, freq, hold, table = 0, self._two, self._two, 1.0, self._no_table
+        if dist is not None:
+            spec = getattr(dist, 'sinusoid_noise', None)
+            if spec is not None:
+                mode = 1
+                amp, freq, hold, table = spec(self.t + (n_steps + 1) * self.dt)
+            else:
+                mode, table = 2, self._disturbance_table(dist, n_steps)
+        x, t = rk4_run2(self._k, self.q, self.v, float(self.t), u,
+                        self._lim, self.dt, n_steps, mode, amp, freq, hold, table,
+                        self._no_q if q_out is None else q_out)
+        self.q = x[0:2]
+        self.v = x[2:4]
+        self.t = t
+        self.steps += n_steps
+        self.last_u = x[4:6] if self.effort_limit is not None else u
+        return self.q, self.v
+
+    def _disturbance_table(self, dist, n_steps):
+        """Return f (N m) of a Python disturbance at the next n_steps midpoints (as in run)."""
+        dist = getattr(dist, 'pair', dist)
+        h = 0.5 * self.dt
+        t = self.t
+        table = np.empty((n_steps, 2))
+        for i in range(n_steps):
+            f0, f1 = dist(t + h)
+            table[i, 0], table[i, 1] = float(f0), float(f1)
+            t += self.dt
+        return table
+
     def step(self, u):
         """Advance one dt holding the torque u (N m); return (q, v) after the step."""
+        if self.compiled:
+            return self._run_compiled(u, 1, None)
         if self._fast is not None:
             return self.run(u, 1)
         u = np.asarray(u, dtype=float)
@@ -120,77 +170,3 @@ class Plant:
         self.steps += 1
         self.t = self.t + dt
         return self.q, self.v
-
-
-class _Planar2:
-    """Closed-form dynamics of a 2-joint arm with parallel axes, identified from the model.
-
-    M(q) = A + B cos q2 + S sin q2 (2x2, depends on q2 only), C(q, v) v from the Christoffel
-    symbols of that M, G(q) = g_a cos q1 + g_b sin q1 + (g_c cos + g_d sin)(q1 + q2) per joint.
-    Built only if it reproduces the pinocchio model at random states (else None).
-    """
-
-    def __init__(self, A, B, S, gq):
-        self.A, self.B, self.S, self.gq = A, B, S, gq
-        self._k = tuple(float(x) for x in (
-            A[0, 0], B[0, 0], S[0, 0], A[0, 1], B[0, 1], S[0, 1], A[1, 1], B[1, 1], S[1, 1],
-            *gq[0], *gq[1]))
-
-    @classmethod
-    def identify(cls, model, tol=1e-9):
-        """Fit the closed form from pinocchio samples; return it if it verifies, else None."""
-        if model.nq != 2:
-            return None
-        m0 = model.mass(np.array([0.0, 0.0]))
-        m1 = model.mass(np.array([0.0, 0.5 * np.pi]))
-        m2 = model.mass(np.array([0.0, np.pi]))
-        A = 0.5 * (m0 + m2)
-        B = 0.5 * (m0 - m2)
-        S = m1 - A
-        rows, rhs = [], []
-        rng = np.random.default_rng(0)
-        for _ in range(12):
-            q = rng.uniform(-np.pi, np.pi, 2)
-            c = [np.cos(q[0]), np.sin(q[0]), np.cos(q[0] + q[1]), np.sin(q[0] + q[1])]
-            rows.append(c)
-            rhs.append(model.gravity(q))
-        gq, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)  # (4, 2)
-        fast = cls(A, B, S, gq.T.copy())
-        scale = 1.0 + float(np.abs(m0).max())
-        for _ in range(20):
-            q = rng.uniform(-np.pi, np.pi, 2)
-            v = rng.uniform(-5.0, 5.0, 2)
-            tau = rng.uniform(-100.0, 100.0, 2)
-            a_ref = model.forward_dynamics(q, v, tau)
-            a = np.array(fast.accel(q[0], q[1], v[0], v[1], tau[0], tau[1]))
-            if not np.all(np.abs(a - a_ref) <= tol * scale * (1.0 + np.abs(a_ref))):
-                return None
-        return fast
-
-    def accel(self, q1, q2, v1, v2, u1, u2):
-        """Joint accelerations (floats) for torques u1, u2 (N m)."""
-        return self.accel_fn()(q1, q2, v1, v2, u1, u2)
-
-    def accel_fn(self):
-        """Return a fast closure accel(q1, q2, v1, v2, u1, u2) with the constants bound."""
-        (a11, b11, s11, a12, b12, s12_, a22, b22, s22,
-         g10, g11, g12, g13, g20, g21, g22, g23) = self._k
-        cos, sin = math.cos, math.sin
-
-        def accel(q1, q2, v1, v2, u1, u2):
-            c2, s2 = cos(q2), sin(q2)
-            m11 = a11 + b11 * c2 + s11 * s2
-            m12 = a12 + b12 * c2 + s12_ * s2
-            m22 = a22 + b22 * c2 + s22 * s2
-            d11 = s11 * c2 - b11 * s2                   # dM/dq2
-            d12 = s12_ * c2 - b12 * s2
-            d22 = s22 * c2 - b22 * s2
-            c12, s12 = cos(q1 + q2), sin(q1 + q2)
-            c1, s1 = cos(q1), sin(q1)
-            r1 = u1 - (d11 * v1 * v2 + d12 * v2 * v2                  # Christoffel C v
-                       + g10 * c1 + g11 * s1 + g12 * c12 + g13 * s12)
-            r2 = u2 - (-0.5 * d11 * v1 * v1 + 0.5 * d22 * v2 * v2
-                       + g20 * c1 + g21 * s1 + g22 * c12 + g23 * s12)
-            det = m11 * m22 - m12 * m12
-            return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
-        return accel

@@ -1,0 +1,192 @@
+"""Closed-form dynamics of a 2-joint arm with parallel axes, and its compiled integrators.
+
+M(q) = A + B cos q2 + S sin q2 (2x2, depends on q2 only), C(q, v) v from the Christoffel
+symbols of that M, G(q) = g_a cos q1 + g_b sin q1 + (g_c cos + g_d sin)(q1 + q2) per joint:
+M v' + C v + G = u (eq. 42 form).  :class:`Planar2` identifies the 17 constants once from a
+pinocchio model and keeps them only if they reproduce it; the kernels below take them as one
+array ``k`` (see :attr:`Planar2.k`).  Planar robot and SCARA both qualify.
+"""
+import math
+
+import numpy as np
+
+from ppts_teleop.core.numerics import kernel
+
+__all__ = ['Planar2', 'accel2', 'mass_nle2', 'midpoint2', 'rk4_run2']
+
+
+class Planar2:
+    """The closed form above, identified from a RobotModel (:meth:`identify`)."""
+
+    def __init__(self, A, B, S, gq):
+        self.A, self.B, self.S, self.gq = A, B, S, gq
+        self._k = tuple(float(x) for x in (
+            A[0, 0], B[0, 0], S[0, 0], A[0, 1], B[0, 1], S[0, 1], A[1, 1], B[1, 1], S[1, 1],
+            *gq[0], *gq[1]))
+        self.k = np.array(self._k)
+
+    @classmethod
+    def identify(cls, model, tol=1e-9):
+        """Fit the closed form from pinocchio samples; return it if it verifies, else None."""
+        if model.nq != 2:
+            return None
+        m0 = model.mass(np.array([0.0, 0.0]))
+        m1 = model.mass(np.array([0.0, 0.5 * np.pi]))
+        m2 = model.mass(np.array([0.0, np.pi]))
+        A = 0.5 * (m0 + m2)
+        B = 0.5 * (m0 - m2)
+        S = m1 - A
+        rows, rhs = [], []
+        rng = np.random.default_rng(0)
+        for _ in range(12):
+            q = rng.uniform(-np.pi, np.pi, 2)
+            c = [np.cos(q[0]), np.sin(q[0]), np.cos(q[0] + q[1]), np.sin(q[0] + q[1])]
+            rows.append(c)
+            rhs.append(model.gravity(q))
+        gq, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)  # (4, 2)
+        fast = cls(A, B, S, gq.T.copy())
+        scale = 1.0 + float(np.abs(m0).max())
+        for _ in range(20):
+            q = rng.uniform(-np.pi, np.pi, 2)
+            v = rng.uniform(-5.0, 5.0, 2)
+            tau = rng.uniform(-100.0, 100.0, 2)
+            a_ref = model.forward_dynamics(q, v, tau)
+            a = np.array(fast.accel(q[0], q[1], v[0], v[1], tau[0], tau[1]))
+            if not np.all(np.abs(a - a_ref) <= tol * scale * (1.0 + np.abs(a_ref))):
+                return None
+            M = A + B * np.cos(q[1]) + S * np.sin(q[1])
+            nle = -M @ np.array(fast.accel(q[0], q[1], v[0], v[1], 0.0, 0.0))
+            if not (np.allclose(M, model.mass(q), rtol=tol, atol=tol * scale)
+                    and np.allclose(nle, model.nle(q, v), rtol=tol, atol=tol * scale)):
+                return None
+        return fast
+
+    def accel(self, q1, q2, v1, v2, u1, u2):
+        """Joint accelerations (floats) for torques u1, u2 (N m)."""
+        return self.accel_fn()(q1, q2, v1, v2, u1, u2)
+
+    def accel_fn(self):
+        """Return a fast closure accel(q1, q2, v1, v2, u1, u2) with the constants bound."""
+        (a11, b11, s11, a12, b12, s12_, a22, b22, s22,
+         g10, g11, g12, g13, g20, g21, g22, g23) = self._k
+        cos, sin = math.cos, math.sin
+
+        def accel(q1, q2, v1, v2, u1, u2):
+            c2, s2 = cos(q2), sin(q2)
+            m11 = a11 + b11 * c2 + s11 * s2
+            m12 = a12 + b12 * c2 + s12_ * s2
+            m22 = a22 + b22 * c2 + s22 * s2
+            d11 = s11 * c2 - b11 * s2                   # dM/dq2
+            d12 = s12_ * c2 - b12 * s2
+            d22 = s22 * c2 - b22 * s2
+            c12, s12 = cos(q1 + q2), sin(q1 + q2)
+            c1, s1 = cos(q1), sin(q1)
+            r1 = u1 - (d11 * v1 * v2 + d12 * v2 * v2                  # Christoffel C v
+                       + g10 * c1 + g11 * s1 + g12 * c12 + g13 * s12)
+            r2 = u2 - (-0.5 * d11 * v1 * v1 + 0.5 * d22 * v2 * v2
+                       + g20 * c1 + g21 * s1 + g22 * c12 + g23 * s12)
+            det = m11 * m22 - m12 * m12
+            return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
+        return accel
+
+
+@kernel
+def _nle_terms(k, q1, q2, v1, v2):
+    """M entries and C v + G of the closed form (helper of the kernels)."""
+    c2, s2 = math.cos(q2), math.sin(q2)
+    m11 = k[0] + k[1] * c2 + k[2] * s2
+    m12 = k[3] + k[4] * c2 + k[5] * s2
+    m22 = k[6] + k[7] * c2 + k[8] * s2
+    d11 = k[2] * c2 - k[1] * s2                         # dM/dq2
+    d12 = k[5] * c2 - k[4] * s2
+    d22 = k[8] * c2 - k[7] * s2
+    c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
+    c1, s1 = math.cos(q1), math.sin(q1)
+    n1 = (d11 * v1 * v2 + d12 * v2 * v2                 # Christoffel C v + G
+          + k[9] * c1 + k[10] * s1 + k[11] * c12 + k[12] * s12)
+    n2 = (-0.5 * d11 * v1 * v1 + 0.5 * d22 * v2 * v2
+          + k[13] * c1 + k[14] * s1 + k[15] * c12 + k[16] * s12)
+    return m11, m12, m22, n1, n2
+
+
+@kernel
+def accel2(k, q1, q2, v1, v2, u1, u2):
+    """Return v' = M^-1 (u - C v - G) (rad/s^2, two floats) for torques u (N m)."""
+    m11, m12, m22, n1, n2 = _nle_terms(k, q1, q2, v1, v2)
+    r1 = u1 - n1
+    r2 = u2 - n2
+    det = m11 * m22 - m12 * m12
+    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
+
+
+@kernel
+def mass_nle2(k, q1, q2, v1, v2):
+    """Return (M (2x2), C v + G (2,)) at (q, v): what pinocchio's crba and nle give."""
+    m11, m12, m22, n1, n2 = _nle_terms(k, q1, q2, v1, v2)
+    M = np.empty((2, 2))
+    M[0, 0] = m11
+    M[0, 1] = m12
+    M[1, 0] = m12
+    M[1, 1] = m22
+    nle = np.empty(2)
+    nle[0] = n1
+    nle[1] = n2
+    return M, nle
+
+
+@kernel
+def midpoint2(k, q1, q2, v1, v2, u1, u2, h, n):
+    """Integrate n explicit midpoint (RK2) steps of h (s) holding u (N m); return q and v."""
+    for _ in range(n):
+        a1, b1 = accel2(k, q1, q2, v1, v2, u1, u2)
+        qm1, qm2 = q1 + 0.5 * h * v1, q2 + 0.5 * h * v2
+        vm1, vm2 = v1 + 0.5 * h * a1, v2 + 0.5 * h * b1
+        a2, b2 = accel2(k, qm1, qm2, vm1, vm2, u1, u2)
+        q1, q2 = q1 + h * vm1, q2 + h * vm2
+        v1, v2 = v1 + h * a2, v2 + h * b2
+    return q1, q2, v1, v2
+
+
+@kernel
+def rk4_run2(k, q, v, t, u, lim, dt, n_steps, mode, amp, freq, hold, table, q_out):
+    """RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
+
+    u (N m) is clipped to lim and held; the disturbance f (N m) is held over each step at its
+    midpoint tm: mode 0 none, 1 f_j = amp_j sin(freq_j tm) + table[k, j] with
+    k = int(tm / hold + 1e-9) (0 for tm <= 0), 2 f = table[i] (evaluated beforehand).
+    q after step i goes to q_out[i] when q_out has rows.  Returns (x, t after) with
+    x = (q1, q2, v1, v2, u1, u2) after the steps, u the clipped command.
+    """
+    h = 0.5 * dt
+    u1c = min(max(u[0], -lim[0]), lim[0])
+    u2c = min(max(u[1], -lim[1]), lim[1])
+    q1, q2, v1, v2 = q[0], q[1], v[0], v[1]
+    store = q_out.shape[0] >= n_steps
+    for i in range(n_steps):
+        if mode == 1:
+            tm = t + h
+            j = int(tm / hold + 1e-9) if tm > 0.0 else 0
+            u1 = u1c - (amp[0] * math.sin(freq[0] * tm) + table[j, 0])   # eq. (42): ... + f = u
+            u2 = u2c - (amp[1] * math.sin(freq[1] * tm) + table[j, 1])
+        elif mode == 2:
+            u1, u2 = u1c - table[i, 0], u2c - table[i, 1]
+        else:
+            u1, u2 = u1c, u2c
+        a1, b1 = accel2(k, q1, q2, v1, v2, u1, u2)
+        pv1, pv2 = v1 + h * a1, v2 + h * b1
+        a2, b2 = accel2(k, q1 + h * v1, q2 + h * v2, pv1, pv2, u1, u2)
+        qv1, qv2 = v1 + h * a2, v2 + h * b2
+        a3, b3 = accel2(k, q1 + h * pv1, q2 + h * pv2, qv1, qv2, u1, u2)
+        rv1, rv2 = v1 + dt * a3, v2 + dt * b3
+        a4, b4 = accel2(k, q1 + dt * qv1, q2 + dt * qv2, rv1, rv2, u1, u2)
+        q1 += dt / 6.0 * (v1 + 2.0 * (pv1 + qv1) + rv1)
+        q2 += dt / 6.0 * (v2 + 2.0 * (pv2 + qv2) + rv2)
+        v1 += dt / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+        v2 += dt / 6.0 * (b1 + 2.0 * (b2 + b3) + b4)
+        t += dt
+        if store:
+            q_out[i, 0] = q1
+            q_out[i, 1] = q2
+    out = np.empty(6)
+    out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
+    return out, t

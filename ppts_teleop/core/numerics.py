@@ -1,0 +1,101 @@
+"""Compiled numerics: the 2-joint hot paths as numba kernels, the NumPy code as the reference.
+
+Kernels are compiled in nopython mode and cached on disk (``cache=True``): beside the sources in
+``__pycache__`` (a ``colcon build --symlink-install`` keeps the sources in the repository), or in
+``NUMBA_CACHE_DIR`` when that is set or the source folder is not writable.  No C compiler is
+needed (numba brings LLVM).  ``make build`` runs :func:`warm_up` so that the first ``ros2 run``
+loads the kernels instead of compiling them; ``python -m ppts_teleop.core.numerics`` does the
+same by hand.
+
+``PPTS_NUMERICS=reference`` in the environment selects the NumPy/pinocchio reference path
+everywhere (tests and the benchmarks compare both); each class also takes ``compiled=False``.
+Without numba the reference path is used.
+"""
+import os
+import sys
+import time
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
+    numba = None
+
+__all__ = ['ENV', 'available', 'compiled_default', 'kernel', 'use_compiled', 'warm_up']
+
+ENV = 'PPTS_NUMERICS'
+
+
+def available():
+    """Return True when numba can be imported (the compiled path exists)."""
+    return numba is not None
+
+
+def compiled_default():
+    """Return True unless ``PPTS_NUMERICS=reference`` is set or numba is missing."""
+    return numba is not None and os.environ.get(ENV, 'compiled').strip().lower() != 'reference'
+
+
+def use_compiled(compiled):
+    """Resolve a ``compiled`` argument: None -> :func:`compiled_default`, else bool (and numba)."""
+    if compiled is None:
+        return compiled_default()
+    return bool(compiled) and numba is not None
+
+
+def kernel(fn):
+    """Compile ``fn`` with numba (nopython, cached, IEEE arithmetic); identity without numba."""
+    if numba is None:
+        return fn
+    return numba.njit(cache=True, nogil=True, fastmath=False)(fn)
+
+
+def warm_up():
+    """Compile (or load from the cache) every kernel with the argument types the core uses.
+
+    Returns the wall time (s).  Runs a few steps of the planar and SCARA controllers, plants,
+    predictor and reference generator.
+    """
+    import numpy as np
+
+    from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
+    from ppts_teleop.core.feedback_predictor import FeedbackPredictor
+    from ppts_teleop.core.planar_robot import PaperDisturbance, paper_reference, planar_model
+    from ppts_teleop.core.plant import Plant
+    from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
+    from ppts_teleop.core.robot_model import RobotModel, urdf_path
+
+    started = time.perf_counter()
+    planar = planar_model()
+    scara = RobotModel.from_urdf(urdf_path('scara_2dof'))
+    for delay in (0, 1):
+        ctl = PracticalController(PracticalConfig.planar_paper(
+            feedback_delay_steps=delay, check_settling_time=False), planar, compiled=True)
+        for k in range(3):
+            st = ctl.step(1e-3 * k, [3.0, -2.0], [1.0, -1.0], paper_reference(1e-3 * k))
+            ctl.applied(st.tau)
+    for dist in (None, PaperDisturbance(0), lambda t: np.zeros(2)):
+        plant = Plant(planar, 1e-4, effort_limit=3000.0, disturbance=dist, compiled=True)
+        plant.run([1.0, 2.0], 3, np.empty((3, 2)))
+        plant.run([1.0, 2.0], 3)
+        plant.step([1.0, 2.0])
+    FeedbackPredictor(scara, compiled=True).predict([0.1, 0.2], [0.0, 0.0], [1.0, 1.0], 0.0,
+                                                    2e-3, [(1e-3, np.ones(2))])
+    gen = ReferenceGenerator(ReferenceConfig(), n=2, compiled=True)
+    gen.add_sample(0.0, 0.0, [0.1, 0.2])
+    gen.add_sample(0.01, 0.01, [0.2, 0.3])
+    gen.step(0.02)
+    return time.perf_counter() - started
+
+
+def main(argv=None):
+    """Entry point of ``python -m ppts_teleop.core.numerics``: warm the kernel cache."""
+    if not available():
+        print('numba is not installed: the reference (NumPy) numerics are used')
+        return 0
+    seconds = warm_up()
+    print(f'numba kernels ready ({seconds:.1f} s)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
