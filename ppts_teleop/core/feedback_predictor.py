@@ -6,13 +6,17 @@ controller needs x(t), so the measured state is integrated from s to t with the 
 applying at s, which the simulator reports in ``JointState.effort``; this is the predictor of
 Smith (1957) with the measured, not an assumed, delay. Between trigger events the held command
 does not change, so that torque is the right one except while a newer command is in flight.
+For 2-joint arms with a closed form (``dynamics2``) the steps run as a compiled kernel
+(``compiled``, default: see ``core.numerics``); pinocchio's ABA is the reference.
 """
 import math
 
 import numpy as np
 import pinocchio as pin
 
+from ppts_teleop.core.dynamics2 import midpoint2, Planar2
 from ppts_teleop.core.errors import DomainError
+from ppts_teleop.core.numerics import use_compiled
 
 __all__ = ['FeedbackPredictor']
 
@@ -25,17 +29,24 @@ class FeedbackPredictor:
     assumed time from sending a command to the plant applying it.
     """
 
-    def __init__(self, model, max_step=5e-4, max_age=0.05, command_delay=0.0):
+    def __init__(self, model, max_step=5e-4, max_age=0.05, command_delay=0.0, compiled=None):
         self._pm = model.model
         self._pd = model.model.createData()
         self.max_step = float(max_step)
         self.max_age = float(max_age)
         self.command_delay = float(command_delay)
         self.horizon_clamped = 0
+        planar2 = Planar2.identify(model) if use_compiled(compiled) else None
+        self.compiled = planar2 is not None
+        self._k = planar2.k if planar2 is not None else None
 
     def _integrate(self, q, v, tau, span):
         n = max(1, int(math.ceil(span / self.max_step)))
         h = span / n
+        if self.compiled:
+            (q1, q2), (v1, v2), (u1, u2) = q.tolist(), v.tolist(), tau.tolist()
+            q1, q2, v1, v2 = midpoint2(self._k, q1, q2, v1, v2, u1, u2, h, n)
+            return np.array((q1, q2)), np.array((v1, v2))
         m, d = self._pm, self._pd
         for _ in range(n):
             a1 = pin.aba(m, d, q, v, tau)
@@ -54,15 +65,19 @@ class FeedbackPredictor:
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
         tau = np.asarray(tau, dtype=float)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(tau))
-                and math.isfinite(stamp) and math.isfinite(t)):
+        if not all(math.isfinite(x) for x in (*q.tolist(), *v.tolist(), *tau.tolist(), stamp, t)):
             raise DomainError('non-finite state, torque or time given to the predictor')
         if t - stamp > self.max_age:
             self.horizon_clamped += 1
             stamp = t - self.max_age
         start = stamp
-        for sent, u in commands:
+        newer = []                       # the commands applied after the stamp, newest first
+        for sent, u in reversed(commands):
             applied = sent + self.command_delay
+            if applied <= start:
+                break
+            newer.append((applied, u))
+        for applied, u in reversed(newer):
             if applied <= start:
                 continue
             if applied >= t:

@@ -22,6 +22,10 @@ Reconstruction, per joint:
 
 Stale commands: when no new sample arrives the input holds the newest sample, so the reference
 comes to rest at the last commanded pose with its velocity and acceleration decaying to zero.
+
+Steps 1 (interpolation) to 3 of each control step run as a compiled kernel (``compiled``,
+default: see ``core.numerics``); the NumPy expressions in :meth:`ReferenceGenerator.step` are
+the reference.
 """
 from collections import deque
 from dataclasses import dataclass
@@ -31,6 +35,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from ppts_teleop.core.errors import ConfigError, DomainError
+from ppts_teleop.core.numerics import kernel, use_compiled
 from ppts_teleop.core.reference import Reference
 
 __all__ = ['ReferenceConfig', 'ReferenceGenerator']
@@ -72,8 +77,9 @@ class ReferenceConfig:
 class ReferenceGenerator:
     """Smooth (x1d, dx1d, ddx1d) at the control rate from IK samples; see the module doc."""
 
-    def __init__(self, config, n=2):
+    def __init__(self, config, n=2, compiled=None):
         self.config = config
+        self.compiled = use_compiled(compiled)
         self.n = int(n)
         w = config.omega
         A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-w ** 3, -3.0 * w ** 2, -3.0 * w]])
@@ -85,6 +91,7 @@ class ReferenceGenerator:
         E = expm(aug * config.dt)
         self._Ad = E[:3, :3]
         self._Bd = E[:3, 3]
+        self._Adc, self._Bdc = self._Ad.copy(), self._Bd.copy()   # contiguous, for the kernel
         self._samples = deque(maxlen=64)
         self._delays = deque(maxlen=config.latency_window)
         self.state = None  # 3 x n: rows position, velocity, acceleration
@@ -132,20 +139,27 @@ class ReferenceGenerator:
         """Time (s, stamp scale) whose interpolated sample drives the filter at local time t."""
         return t - self._min_delay - self.config.lead
 
-    def _input(self, tp):
-        """Linear interpolation of the samples at stamp time tp; hold outside; stamp used."""
+    def _bracket(self, tp):
+        """Samples around stamp time tp: (q0, q1, lam, stamp used), input q0 + lam (q1 - q0).
+
+        Outside the samples the nearest is held: q0 is q1 and lam = 0.
+        """
         samples = self._samples
         if tp >= samples[-1][0]:
-            return samples[-1][1], samples[-1][0]
+            return samples[-1][1], samples[-1][1], 0.0, samples[-1][0]
         if tp <= samples[0][0]:
-            return samples[0][1], samples[0][0]
+            return samples[0][1], samples[0][1], 0.0, samples[0][0]
         for k in range(len(samples) - 1, 0, -1):
             s0, q0 = samples[k - 1]
             if s0 <= tp:
                 s1, q1 = samples[k]
-                lam = (tp - s0) / (s1 - s0)
-                return q0 + lam * (q1 - q0), s1
-        return samples[0][1], samples[0][0]
+                return q0, q1, (tp - s0) / (s1 - s0), s1
+        return samples[0][1], samples[0][1], 0.0, samples[0][0]
+
+    def _input(self, tp):
+        """Linear interpolation of the samples at stamp time tp; hold outside; stamp used."""
+        q0, q1, lam, stamp = self._bracket(tp)
+        return (q0 if q1 is q0 else q0 + lam * (q1 - q0)), stamp
 
     def reset(self, q, t):
         """Restart the filter at rest at ``q`` (rad), local time t (s); samples are kept."""
@@ -167,10 +181,15 @@ class ReferenceGenerator:
         steps = int(math.floor((t - self.t) / cfg.dt + 1e-9))
         for _ in range(steps):
             self.t += cfg.dt
-            r, stamp = self._input(self.playback_time(self.t))
-            self.state = self._Ad @ self.state + np.outer(self._Bd, r)
-            np.clip(self.state[1], -cfg.v_max, cfg.v_max, out=self.state[1])
-            np.clip(self.state[2], -cfg.a_max, cfg.a_max, out=self.state[2])
+            if self.compiled:
+                q0, q1, lam, stamp = self._bracket(self.playback_time(self.t))
+                _filter_step(self._Adc, self._Bdc, self.state, q0, q1, lam, cfg.v_max,
+                             cfg.a_max)
+            else:
+                r, stamp = self._input(self.playback_time(self.t))
+                self.state = self._Ad @ self.state + np.outer(self._Bd, r)
+                np.clip(self.state[1], -cfg.v_max, cfg.v_max, out=self.state[1])
+                np.clip(self.state[2], -cfg.a_max, cfg.a_max, out=self.state[2])
             self.stamp_in_use = stamp
         return Reference(self.state[0].copy(), self.state[1].copy(), self.state[2].copy())
 
@@ -179,3 +198,16 @@ class ReferenceGenerator:
         if self.state is None:
             raise DomainError('no command sample yet: the reference is undefined')
         return Reference(self.state[0].copy(), self.state[1].copy(), self.state[2].copy())
+
+
+@kernel
+def _filter_step(Ad, Bd, x, q0, q1, lam, v_max, a_max):
+    """One step in place: x <- Ad x + Bd r, r = q0 + lam (q1 - q0); clip x' and x'' (step 3)."""
+    for j in range(x.shape[1]):
+        r = q0[j] + lam * (q1[j] - q0[j])
+        x0, x1, x2 = x[0, j], x[1, j], x[2, j]
+        x[0, j] = Ad[0, 0] * x0 + Ad[0, 1] * x1 + Ad[0, 2] * x2 + Bd[0] * r
+        x[1, j] = min(max(Ad[1, 0] * x0 + Ad[1, 1] * x1 + Ad[1, 2] * x2 + Bd[1] * r, -v_max),
+                      v_max)
+        x[2, j] = min(max(Ad[2, 0] * x0 + Ad[2, 1] * x1 + Ad[2, 2] * x2 + Bd[2] * r, -a_max),
+                      a_max)
