@@ -12,7 +12,7 @@ import numpy as np
 
 from ppts_teleop.core.numerics import kernel
 
-__all__ = ['Planar2', 'accel2', 'mass_nle2', 'midpoint2', 'rk4_run2']
+__all__ = ['Planar2', 'accel2', 'mass_nle2', 'midpoint2', 'rk4_run2', 'rk4_step2']
 
 
 class Planar2:
@@ -148,41 +148,51 @@ def midpoint2(k, q1, q2, v1, v2, u1, u2, h, n):
 
 
 @kernel
-def rk4_run2(k, q, v, t, u, lim, dt, n_steps, mode, amp, freq, hold, table, q_out):
+def _rk4(k, q1, q2, v1, v2, u1, u2, dt, h):
+    """One classical RK4 step of dt (h = dt / 2) holding u; return q1, q2, v1, v2."""
+    a1, b1 = accel2(k, q1, q2, v1, v2, u1, u2)
+    pv1, pv2 = v1 + h * a1, v2 + h * b1
+    a2, b2 = accel2(k, q1 + h * v1, q2 + h * v2, pv1, pv2, u1, u2)
+    qv1, qv2 = v1 + h * a2, v2 + h * b2
+    a3, b3 = accel2(k, q1 + h * pv1, q2 + h * pv2, qv1, qv2, u1, u2)
+    rv1, rv2 = v1 + dt * a3, v2 + dt * b3
+    a4, b4 = accel2(k, q1 + dt * qv1, q2 + dt * qv2, rv1, rv2, u1, u2)
+    q1 += dt / 6.0 * (v1 + 2.0 * (pv1 + qv1) + rv1)
+    q2 += dt / 6.0 * (v2 + 2.0 * (pv2 + qv2) + rv2)
+    v1 += dt / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+    v2 += dt / 6.0 * (b1 + 2.0 * (b2 + b3) + b4)
+    return q1, q2, v1, v2
+
+
+@kernel
+def rk4_run2(c, q, v, t, u, n_steps, mode, dist, table, q_out):
     """RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
 
-    u (N m) is clipped to lim and held; the disturbance f (N m) is held over each step at its
-    midpoint tm: mode 0 none, 1 f_j = amp_j sin(freq_j tm) + table[k, j] with
-    k = int(tm / hold + 1e-9) (0 for tm <= 0), 2 f = table[i] (evaluated beforehand).
+    c = (k (17 constants), lim (2), dt): u (N m) is clipped to lim and held.  The disturbance
+    f (N m) is held over each step at its midpoint tm: mode 0 none; mode 1
+    f_j = amp_j sin(freq_j tm) + table[i, j], dist = (amp (2), freq (2), hold),
+    i = int(tm / hold + 1e-9) (0 for tm <= 0); mode 2 f = table[step] (evaluated beforehand).
     q after step i goes to q_out[i] when q_out has rows.  Returns (x, t after) with
     x = (q1, q2, v1, v2, u1, u2) after the steps, u the clipped command.
     """
+    k = c[0:17]
+    dt = c[19]
     h = 0.5 * dt
-    u1c = min(max(u[0], -lim[0]), lim[0])
-    u2c = min(max(u[1], -lim[1]), lim[1])
+    u1c = min(max(u[0], -c[17]), c[17])
+    u2c = min(max(u[1], -c[18]), c[18])
     q1, q2, v1, v2 = q[0], q[1], v[0], v[1]
     store = q_out.shape[0] >= n_steps
     for i in range(n_steps):
         if mode == 1:
             tm = t + h
-            j = int(tm / hold + 1e-9) if tm > 0.0 else 0
-            u1 = u1c - (amp[0] * math.sin(freq[0] * tm) + table[j, 0])   # eq. (42): ... + f = u
-            u2 = u2c - (amp[1] * math.sin(freq[1] * tm) + table[j, 1])
+            j = int(tm / dist[4] + 1e-9) if tm > 0.0 else 0
+            u1 = u1c - (dist[0] * math.sin(dist[2] * tm) + table[j, 0])  # eq. (42): + f = u
+            u2 = u2c - (dist[1] * math.sin(dist[3] * tm) + table[j, 1])
         elif mode == 2:
             u1, u2 = u1c - table[i, 0], u2c - table[i, 1]
         else:
             u1, u2 = u1c, u2c
-        a1, b1 = accel2(k, q1, q2, v1, v2, u1, u2)
-        pv1, pv2 = v1 + h * a1, v2 + h * b1
-        a2, b2 = accel2(k, q1 + h * v1, q2 + h * v2, pv1, pv2, u1, u2)
-        qv1, qv2 = v1 + h * a2, v2 + h * b2
-        a3, b3 = accel2(k, q1 + h * pv1, q2 + h * pv2, qv1, qv2, u1, u2)
-        rv1, rv2 = v1 + dt * a3, v2 + dt * b3
-        a4, b4 = accel2(k, q1 + dt * qv1, q2 + dt * qv2, rv1, rv2, u1, u2)
-        q1 += dt / 6.0 * (v1 + 2.0 * (pv1 + qv1) + rv1)
-        q2 += dt / 6.0 * (v2 + 2.0 * (pv2 + qv2) + rv2)
-        v1 += dt / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
-        v2 += dt / 6.0 * (b1 + 2.0 * (b2 + b3) + b4)
+        q1, q2, v1, v2 = _rk4(k, q1, q2, v1, v2, u1, u2, dt, h)
         t += dt
         if store:
             q_out[i, 0] = q1
@@ -190,3 +200,15 @@ def rk4_run2(k, q, v, t, u, lim, dt, n_steps, mode, amp, freq, hold, table, q_ou
     out = np.empty(6)
     out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
     return out, t
+
+
+@kernel
+def rk4_step2(c, q, v, t, u):
+    """One step of :func:`rk4_run2` without disturbance (the per-step fast path)."""
+    dt = c[19]
+    u1c = min(max(u[0], -c[17]), c[17])
+    u2c = min(max(u[1], -c[18]), c[18])
+    q1, q2, v1, v2 = _rk4(c[0:17], q[0], q[1], v[0], v[1], u1c, u2c, dt, 0.5 * dt)
+    out = np.empty(6)
+    out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
+    return out, t + dt

@@ -13,7 +13,7 @@ kernel; any other callable is evaluated here, once per plant step.
 import numpy as np
 import pinocchio as pin
 
-from ppts_teleop.core.dynamics2 import Planar2 as _Planar2, rk4_run2
+from ppts_teleop.core.dynamics2 import Planar2 as _Planar2, rk4_run2, rk4_step2
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.numerics import use_compiled
 
@@ -43,12 +43,11 @@ class Plant:
         self._accel = self._fast.accel_fn() if self._fast is not None else None
         self.compiled = self._fast is not None and use_compiled(compiled)
         if self.compiled:
-            self._k = self._fast.k
-            self._lim = (np.full(2, np.inf) if self.effort_limit is None
-                         else self.effort_limit.copy())
+            lim = np.full(2, np.inf) if self.effort_limit is None else self.effort_limit
+            self._c = np.concatenate((self._fast.k, lim, [self.dt]))   # see rk4_run2
             self._no_q = np.empty((0, 2))
             self._no_table = np.empty((0, 2))
-            self._two = np.zeros(2)
+            self._dist = np.zeros(5)
         self.reset(np.zeros(self.nq), np.zeros(self.nq))
 
     def reset(self, q, v, t=0.0):
@@ -112,17 +111,21 @@ class Plant:
         """Plant.run by the rk4_run2 kernel (same arithmetic as the loop in :meth:`run`)."""
         u = np.asarray(u, dtype=float)
         dist = self.disturbance
-        mode, amp, freq, hold, table = 0, self._two, self._two, 1.0, self._no_table
-        if dist is not None:
-            spec = getattr(dist, 'sinusoid_noise', None)
-            if spec is not None:
-                mode = 1
-                amp, freq, hold, table = spec(self.t + (n_steps + 1) * self.dt)
-            else:
-                mode, table = 2, self._disturbance_table(dist, n_steps)
-        x, t = rk4_run2(self._k, self.q, self.v, float(self.t), u,
-                        self._lim, self.dt, n_steps, mode, amp, freq, hold, table,
-                        self._no_q if q_out is None else q_out)
+        if dist is None and n_steps == 1 and q_out is None:
+            x, t = rk4_step2(self._c, self.q, self.v, float(self.t), u)
+        else:
+            mode, table = 0, self._no_table
+            if dist is not None:
+                spec = getattr(dist, 'sinusoid_noise', None)
+                if spec is not None:
+                    mode = 1
+                    amp, freq, hold, table = spec(self.t + (n_steps + 1) * self.dt)
+                    d = self._dist
+                    d[0], d[1], d[2], d[3], d[4] = amp[0], amp[1], freq[0], freq[1], hold
+                else:
+                    mode, table = 2, self._disturbance_table(dist, n_steps)
+            x, t = rk4_run2(self._c, self.q, self.v, float(self.t), u, n_steps, mode,
+                            self._dist, table, self._no_q if q_out is None else q_out)
         self.q = x[0:2]
         self.v = x[2:4]
         self.t = t

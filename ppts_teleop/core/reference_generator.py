@@ -140,7 +140,7 @@ class ReferenceGenerator:
         return t - self._min_delay - self.config.lead
 
     def _bracket(self, tp):
-        """Samples around stamp time tp: (q0, q1, lam, stamp used), input q0 + lam (q1 - q0).
+        """Return (q0, q1, lam, stamp used) around stamp time tp: input q0 + lam (q1 - q0).
 
         Outside the samples the nearest is held: q0 is q1 and lam = 0.
         """
