@@ -3,6 +3,8 @@
 A constraint lower_j(t) < e1_j < upper_j(t) on the tracking error is mapped to a symmetric one on
 z1 = e1 + delta_kc: |z1_j| < kc_j with kc_j = (upper_j - lower_j)/2 and
 delta_kc_j = -(upper_j + lower_j)/2.  The EBLF then keeps |z1| < kc (Euclidean norm).
+For exponential kc and delta_kc the bounds and delta_kc are evaluated by a compiled kernel
+(``compiled``, default: see ``core.numerics``); the NumPy expressions are the reference.
 """
 
 import math
@@ -11,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.numerics import kernel, use_compiled
 
 __all__ = ['ExpDecay', 'BiasTransformation']
 
@@ -100,7 +103,7 @@ class BiasTransformation:
     Remark 7 takes the largest, which would not).  Units: rad for joint errors.
     """
 
-    def __init__(self, kc, delta_kc, lower=None, upper=None):
+    def __init__(self, kc, delta_kc, lower=None, upper=None, compiled=None):
         self._kc = kc
         self._delta = tuple(delta_kc)
         self.n = len(self._delta)
@@ -115,17 +118,19 @@ class BiasTransformation:
             self._rate = np.array([d.rate for d in self._delta])
             self._floor = np.array([d.floor for d in self._delta])
             self._one_rate = bool(np.all(self._rate == self._rate[0]))
+            self._kc3 = np.array([kc.amplitude, kc.rate, kc.floor])
+        self.compiled = self._exp and lower is None and use_compiled(compiled)
         if kc.value(0.0) <= 0.0:
             raise ConfigError(f'kc(0) must be positive, got {kc.value(0.0)!r}')
 
     @classmethod
-    def from_kc_delta(cls, kc, delta_kc):
+    def from_kc_delta(cls, kc, delta_kc, compiled=None):
         """Build the paper's form: kc an ExpDecay, delta_kc a list of ExpDecay (one per joint)."""
         kc = ExpDecay.from_any(kc)
         delta = [ExpDecay.from_any(d) for d in delta_kc]
         if kc.floor <= 0.0:
             raise ConfigError(f'kc floor must be > 0 (the EBLF needs kc > 0), got {kc.floor!r}')
-        return cls(kc, delta)
+        return cls(kc, delta, compiled=compiled)
 
     @classmethod
     def from_bounds(cls, lower_fns, upper_fns):
@@ -165,6 +170,8 @@ class BiasTransformation:
 
     def delta_kc(self, t):
         """Evaluate delta_kc per joint at t (rad), numpy array."""
+        if self.compiled:
+            return _exp_delta(float(t), self._amp, self._rate, self._floor)
         if self._exp:
             return self._amp * np.exp(-self._rate * t) + self._floor
         return np.array([d.value(t) for d in self._delta])
@@ -202,6 +209,10 @@ class BiasTransformation:
         if self._lower is not None:
             return (np.array([f.value(t) for f in self._lower]),
                     np.array([f.value(t) for f in self._upper]))
+        if self.compiled:
+            lower, upper = _exp_bounds(np.array((float(t),)), self._kc3, self._amp, self._rate,
+                                       self._floor)
+            return lower[0], upper[0]
         kc = self.kc(t)
         d = self.delta_kc(t)
         return -kc - d, kc - d
@@ -209,6 +220,9 @@ class BiasTransformation:
     def bounds_many(self, ts):
         """Return (lower, upper) of shape (len(ts), n) for an array of times ts (s)."""
         ts = np.asarray(ts, dtype=float)
+        if self.compiled:
+            return _exp_bounds(np.ascontiguousarray(ts).reshape(-1), self._kc3, self._amp,
+                               self._rate, self._floor)
         if self._lower is None and self._exp:
             kc = self._kc.amplitude * np.exp(-self._kc.rate * ts) + self._kc.floor
             d = self._amp * np.exp(-np.outer(ts, self._rate)) + self._floor
@@ -253,3 +267,30 @@ class _MinOf:
 
     def d3(self, t):
         return self._arg(t).d3(t)
+
+
+@kernel
+def _exp_delta(t, amp, rate, floor):
+    """delta_kc_j(t) = amp_j exp(-rate_j t) + floor_j (the reference: ``delta_kc``)."""
+    out = np.empty(amp.shape[0])
+    for j in range(amp.shape[0]):
+        out[j] = amp[j] * math.exp(-rate[j] * t) + floor[j]
+    return out
+
+
+@kernel
+def _exp_bounds(ts, kc3, amp, rate, floor):
+    """(lower, upper) = (-kc - delta_kc, kc - delta_kc) at times ts (reference: bounds_many).
+
+    kc3 = (amplitude, rate, floor) of kc; amp, rate, floor those of delta_kc per joint.
+    """
+    n, m = ts.shape[0], amp.shape[0]
+    lower = np.empty((n, m))
+    upper = np.empty((n, m))
+    for i in range(n):
+        kc = kc3[0] * math.exp(-kc3[1] * ts[i]) + kc3[2]
+        for j in range(m):
+            d = amp[j] * math.exp(-rate[j] * ts[i]) + floor[j]
+            lower[i, j] = -kc - d
+            upper[i, j] = kc - d
+    return lower, upper

@@ -100,6 +100,29 @@ class ControlStep:
     extra: dict = field(default=None)
 
 
+# ControlStep built without its dataclass __init__ (half the cost; the compiled step's budget
+# is a few microseconds): object.__new__ and the slot setters, in field order.
+(_set_tau, _set_z1, _set_e1, _set_e2, _set_kc, _set_delta, _set_lower, _set_upper, _set_rho,
+ _set_sigma, _set_extra) = (ControlStep.__dict__[name].__set__ for name in ControlStep.__slots__)
+
+
+def _control_step(tau, z1, e1, e2, kc, delta_kc, lower, upper, rho, sigma, extra):
+    """Return ControlStep(tau, ..., extra), the same frozen object its __init__ makes."""
+    step = object.__new__(ControlStep)
+    _set_tau(step, tau)
+    _set_z1(step, z1)
+    _set_e1(step, e1)
+    _set_e2(step, e2)
+    _set_kc(step, kc)
+    _set_delta(step, delta_kc)
+    _set_lower(step, lower)
+    _set_upper(step, upper)
+    _set_rho(step, rho)
+    _set_sigma(step, sigma)
+    _set_extra(step, extra)
+    return step
+
+
 def _floats(value, n, name):
     arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
     if not np.all(np.isfinite(arr)):
@@ -608,9 +631,10 @@ class PracticalController:
         self.steps += 1
         self._last_t = t
         self.f_hat = f_hat = out[16:18]
-        return ControlStep(out[0:2], out[2:4], out[4:6], out[6:8], kc, out[8:10], out[10:12],
-                           out[12:14], rho, sg, {'xi1': xi1, 'z2': out[14:16], 'k2': k2,
-                                                 'g1': g1, 'iota1': iota1, 'f_hat': f_hat})
+        return _control_step(out[0:2], out[2:4], out[4:6], out[6:8], kc, out[8:10],
+                             out[10:12], out[12:14], rho, sg,
+                             {'xi1': xi1, 'z2': out[14:16], 'k2': k2, 'g1': g1,
+                              'iota1': iota1, 'f_hat': f_hat})
 
     def applied(self, u):
         """Tell the controller the command actually held (after the trigger), for the predictor.
