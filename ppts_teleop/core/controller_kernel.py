@@ -20,12 +20,13 @@ import numpy as np
 from ppts_teleop.core.dynamics2 import _nle_terms, midpoint2
 from ppts_teleop.core.numerics import kernel
 
-__all__ = ['N_STATE', 'MAX_DELAY', 'pack', 'practical_step2', 'supports']
+__all__ = ['N_OUT', 'N_STATE', 'MAX_DELAY', 'pack', 'practical_step2', 'supports']
 
 MAX_DELAY = 10
 # state s
 S_T0, S_FHAT, S_PREV, S_HAS_PREV, S_LAST_T, S_HAS_LAST, S_HIST_N, S_HIST = 0, 1, 3, 5, 6, 7, 8, 9
 N_STATE = S_HIST + 2 * MAX_DELAY
+N_OUT = 26
 # constants p
 (P_T, P_ALPHA, P_A, P_B, P_IOS2, P_EPS1, P_KC_AMP, P_KC_RATE, P_KC_FLOOR, P_D_AMP, P_D_RATE,
  P_D_RATE2, P_D_FLOOR, P_ONE_RATE, P_BUDGET, P_G1_MAX, P_IOTA2, P_SHAPING, P_A_BRAKE, P_SHAPE2,
@@ -91,11 +92,11 @@ def _scale_into(v0, v1, b0, b1, l0, l1):
 
 
 @kernel
-def practical_step2(t, x1, x2, x1d, dx1d, ddx1d, s, p):
+def practical_step2(t, x1, x2, x1d, dx1d, ddx1d, s, p, out):
     """One control period at t (s) from x1 (rad), x2 (rad/s) and the reference; updates s.
 
-    Returns (out, kc, rho, sigma, xi1, k2, g1, iota1, saturated) with out = tau, z1, e1, e2,
-    delta_kc, lower, upper, z2, f_hat (two entries each).
+    Writes out (N_OUT): tau, z1, e1, e2, delta_kc, lower, upper, z2, f_hat (two entries each),
+    then kc, rho, sigma, xi1, k2, g1, iota1 and 1.0 if tau was clipped (else 0.0).
     """
     H = p[P_H]
     k = p[P_K:P_K + 17]
@@ -237,9 +238,9 @@ def practical_step2(t, x1, x2, x1d, dx1d, ddx1d, s, p):
     s[S_HIST + 2 * n_hist], s[S_HIST + 2 * n_hist + 1] = tau0, tau1
     s[S_HIST_N] = n_hist + 1
     s[S_LAST_T], s[S_HAS_LAST] = t, 1.0
-    out = np.empty(18)
     out[0], out[1], out[2], out[3], out[4], out[5] = tau0, tau1, z1a, z1b, ea, eb
     out[6], out[7], out[8], out[9] = w1 - dx1d[0], w2 - dx1d[1], d0, d1
     out[10], out[11], out[12], out[13] = -kc - d0, -kc - d1, kc - d0, kc - d1
     out[14], out[15], out[16], out[17] = z2a, z2b, s[S_FHAT], s[S_FHAT + 1]
-    return out, kc, rho, sg, xi1, k2, g, math.sqrt(abs(iota2)), saturated
+    out[18], out[19], out[20], out[21], out[22] = kc, rho, sg, xi1, k2
+    out[23], out[24], out[25] = g, math.sqrt(abs(iota2)), 1.0 if saturated else 0.0

@@ -622,10 +622,11 @@ class PracticalController:
     def _step_compiled(self, t, x1, x2, ref):
         """:meth:`step` by ``controller_kernel.practical_step2`` (same arithmetic)."""
         asarray = np.asarray
-        out, kc, rho, sg, xi1, k2, g1, iota1, saturated = _ck.practical_step2(
-            float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
-            asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
-            asarray(ref.ddx1d, dtype=float), self._ks, self._kp)
+        out = np.empty(_ck.N_OUT)
+        _ck.practical_step2(float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
+                            asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
+                            asarray(ref.ddx1d, dtype=float), self._ks, self._kp, out)
+        kc, rho, sg, xi1, k2, g1, iota1, saturated = out[18:].tolist()
         if saturated:
             self.saturated += 1
         self.steps += 1

@@ -8,9 +8,11 @@ loads the kernels instead of compiling them; ``python -m ppts_teleop.core.numeri
 same by hand.
 
 ``PPTS_NUMERICS=reference`` in the environment selects the NumPy/pinocchio reference path
-everywhere (tests and the benchmarks compare both); each class also takes ``compiled=False``.
-Without numba the reference path is used.
+everywhere; each class also takes ``compiled=False``, and :func:`forced` selects a path for the
+objects made inside a ``with`` block (tests, benchmarks).  Without numba the reference path is
+used.  The choice is made when an object is built.
 """
+from contextlib import contextmanager
 import os
 import sys
 import time
@@ -20,9 +22,11 @@ try:
 except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
     numba = None
 
-__all__ = ['ENV', 'available', 'compiled_default', 'kernel', 'use_compiled', 'warm_up']
+__all__ = ['ENV', 'available', 'compiled_default', 'forced', 'kernel', 'use_compiled',
+           'warm_up']
 
 ENV = 'PPTS_NUMERICS'
+_forced = []
 
 
 def available():
@@ -31,8 +35,20 @@ def available():
 
 
 def compiled_default():
-    """Return True unless ``PPTS_NUMERICS=reference`` is set or numba is missing."""
+    """Return True unless PPTS_NUMERICS=reference, :func:`forced` or a missing numba say no."""
+    if _forced:
+        return _forced[-1] and numba is not None
     return numba is not None and os.environ.get(ENV, 'compiled').strip().lower() != 'reference'
+
+
+@contextmanager
+def forced(compiled):
+    """Within the block, objects built with ``compiled=None`` take this path (bool)."""
+    _forced.append(bool(compiled))
+    try:
+        yield
+    finally:
+        _forced.pop()
 
 
 def use_compiled(compiled):
@@ -80,6 +96,12 @@ def warm_up():
         plant.step([1.0, 2.0])
     FeedbackPredictor(scara, compiled=True).predict([0.1, 0.2], [0.0, 0.0], [1.0, 1.0], 0.0,
                                                     2e-3, [(1e-3, np.ones(2))])
+    bt = PracticalConfig.planar_paper().constraint()
+    with forced(True):
+        bt = type(bt)(bt._kc, bt._delta)
+    bt.bounds_many(np.array([0.0, 1e-4]))
+    bt.bounds(0.0)
+    bt.delta_kc(0.0)
     gen = ReferenceGenerator(ReferenceConfig(), n=2, compiled=True)
     gen.add_sample(0.0, 0.0, [0.1, 0.2])
     gen.add_sample(0.01, 0.01, [0.2, 0.3])
