@@ -1,40 +1,201 @@
-"""Process entry points for nodes: the Jazzy ``main()`` form, shared by every executable."""
+"""Process entry points for nodes: one executor, clean stops, optional CPU scheduling.
+
+Every executable spins its nodes here. The executor is rclpy's ``EventsExecutor`` (about a third
+of the CPU of ``SingleThreadedExecutor`` per message, docs/performance.md); the environment
+variable ``PPTS_EXECUTOR`` = ``events`` (default), ``single`` or ``multi`` chooses it.
+
+Stopping: SIGINT and SIGTERM only set a flag (Python handlers; rclpy installs none), the spin
+loop returns within ``SPIN_SLICE`` and the nodes are destroyed; the exit status is 0 and a second
+signal during the clean-up is ignored. ``EventsExecutor.spin()`` itself never returns on a
+signal, hence the loop of bounded ``spin_until_future_complete`` slices.
+
+Scheduling, generic parameters of every node (read-only, applied to all threads of the process
+once the nodes exist; the process-wide result is the last node's non-default value):
+``cpu_affinity`` (CPU ids, unset = all), ``nice`` (0 = unchanged) and ``realtime_priority``
+(1..99: SCHED_FIFO at that priority, 0 = off). What the system refuses is reported in one
+warning and the node runs on with the default scheduling.
+"""
+import os
+import signal
 import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from ppts_teleop.core.errors import ConfigError
 
+EXECUTORS = ('events', 'single', 'multi')
+EXECUTOR_ENV = 'PPTS_EXECUTOR'
+SPIN_SLICE = 0.1  # s: longest time between two checks of the stop flag
+
+__all__ = ['EXECUTORS', 'EXECUTOR_ENV', 'apply_scheduling', 'exit_with', 'make_executor',
+           'run_node', 'run_nodes', 'scheduling_params']
+
+
+def executor_kind(multithreaded=False):
+    """Return the executor chosen by ``PPTS_EXECUTOR`` (``multithreaded`` forces 'multi')."""
+    if multithreaded:
+        return 'multi'
+    kind = os.environ.get(EXECUTOR_ENV, 'events').strip().lower() or 'events'
+    if kind not in EXECUTORS:
+        raise ConfigError(f'{EXECUTOR_ENV}={kind!r}: must be one of {list(EXECUTORS)}')
+    return kind
+
+
+def make_executor(kind):
+    """Build the executor ``kind`` ('events', 'single' or 'multi') on the default context."""
+    if kind == 'events':
+        from rclpy.experimental.events_executor import EventsExecutor
+        return EventsExecutor()
+    return MultiThreadedExecutor() if kind == 'multi' else SingleThreadedExecutor()
+
+
+class _StopFlag:
+    """SIGINT/SIGTERM handler: the first signal asks for a stop, later ones are ignored.
+
+    Before the spin loop runs (nodes still being built) the first signal raises
+    KeyboardInterrupt, so that a slow constructor is interrupted too.
+    """
+
+    def __init__(self):
+        self.requested = False
+        self.raise_on_signal = True
+
+    def install(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self)
+
+    def __call__(self, signum, frame):
+        first = not self.requested
+        self.requested = True
+        if first and self.raise_on_signal:
+            self.raise_on_signal = False
+            raise KeyboardInterrupt
+
+
+def scheduling_params(node):
+    """Declare the generic scheduling parameters on ``node``; return their values (dict)."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    def declare(name, value, text):
+        if not node.has_parameter(name):
+            node.declare_parameter(name, value,
+                                   ParameterDescriptor(description=text, read_only=True))
+        return node.get_parameter_or(name, Parameter(name, value=[])).value
+
+    return {
+        'cpu_affinity': list(declare('cpu_affinity', Parameter.Type.INTEGER_ARRAY,
+                                     'CPU ids this process may run on (unset: all)') or []),
+        'nice': int(declare('nice', 0, 'niceness of this process, -20..19 (0: unchanged)')),
+        'realtime_priority': int(declare('realtime_priority', 0,
+                                         'SCHED_FIFO priority 1..99 if permitted (0: off)')),
+    }
+
+
+def _threads():
+    """Thread ids of this process (affinity, niceness and policy are per thread on Linux)."""
+    try:
+        return [int(tid) for tid in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
+def apply_scheduling(settings):
+    """Apply ``cpu_affinity``, ``nice``, ``realtime_priority`` to every thread; list problems."""
+    problems = []
+    cpus = settings.get('cpu_affinity') or []
+    nice = settings.get('nice', 0)
+    rt = settings.get('realtime_priority', 0)
+    if not -20 <= nice <= 19:
+        problems.append(f'nice {nice} outside -20..19')
+        nice = 0
+    if rt and not 1 <= rt <= 99:
+        problems.append(f'realtime_priority {rt} outside 1..99')
+        rt = 0
+    for tid in _threads():
+        try:
+            if cpus:
+                os.sched_setaffinity(tid, set(cpus))
+        except (OSError, ValueError) as exc:
+            problems.append(f'cpu_affinity {cpus}: {exc}')
+            cpus = []
+        try:
+            if nice:
+                os.setpriority(os.PRIO_PROCESS, tid, nice)
+        except OSError as exc:
+            problems.append(f'nice {nice}: {exc}')
+            nice = 0
+        try:
+            if rt:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(rt))
+        except (OSError, AttributeError) as exc:
+            problems.append(f'realtime_priority {rt} (SCHED_FIFO): {exc}')
+            rt = 0
+    return problems
+
+
+def _schedule(nodes):
+    settings = {'cpu_affinity': [], 'nice': 0, 'realtime_priority': 0}
+    for node in nodes:
+        for key, value in scheduling_params(node).items():
+            if value:
+                settings[key] = value
+    if not any(settings.values()):
+        return
+    problems = apply_scheduling(settings)
+    logger = nodes[-1].get_logger() if nodes else None
+    if problems and logger is not None:
+        logger.warning('scheduling not applied, running with the default: '
+                       + '; '.join(problems))
+    elif logger is not None:
+        logger.info(f'scheduling: {settings}')
+
 
 def run_nodes(factories, args=None, multithreaded=False):
-    """Create nodes from ``factories``, spin them in one executor until Ctrl-C; return exit code.
+    """Create nodes from ``factories``, spin them in one executor until SIGINT/SIGTERM.
 
-    Exit status 0 after SIGINT/SIGTERM, 2 when a node refuses its parameters (reason printed).
+    Returns the exit status: 0 after a signal, 2 when a node refuses its parameters (reason
+    printed).
     """
-    rclpy.init(args=args)
+    stop = _StopFlag()
     nodes = []
-    executor = MultiThreadedExecutor() if multithreaded else SingleThreadedExecutor()
+    executor = None
     try:
+        kind = executor_kind(multithreaded)
+        stop.install()
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        context = rclpy.get_default_context()
+        executor = make_executor(kind)
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
-        executor.spin()
+        _schedule(nodes)
+        stop.raise_on_signal = False
+        never = Future()
+        while not stop.requested and context.ok():
+            executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
         print(f'[ERROR] invalid configuration: {exc}', file=sys.stderr, flush=True)
         return 2
     except Exception:
-        if rclpy.ok():
+        if rclpy.ok() and not stop.requested:
             raise
-        # A callback that was publishing when Ctrl-C shut the context down: a clean stop.
+        # A callback that was publishing when the stop shut the context down: a clean stop.
     finally:
+        stop.raise_on_signal = False
+        stop.requested = True
         for node in nodes:
             node.destroy_node()
-        executor.shutdown(timeout_sec=0.5)
+        if executor is not None:
+            executor.shutdown(timeout_sec=0.5)
         rclpy.try_shutdown()
+        # The handlers stay: a late signal while the interpreter exits is ignored too.
     return 0
 
 
