@@ -96,6 +96,7 @@ class Master(Node):
         self.commanding = False
         self.commands = 0
         self.clock_resets = 0
+        self.hand_dropouts = 0  # hand-timeout events (a hand silent > hand_timeout, dropped)
         self.timer = self.create_timer(1.0 / values['rate'], self.on_tick)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
         self.get_logger().info(
@@ -144,6 +145,7 @@ class Master(Node):
         log = self.get_logger()
         for side in SIDES:
             if side in self.active and side not in active:
+                self.hand_dropouts += 1
                 others = [s for s in active]
                 log.warning(f'{side} hand silent for > {self.fusion.config.hand_timeout} s: '
                             f'dropped' + (f', carrying on with {others[0]}' if others else ''))
@@ -170,6 +172,7 @@ class Master(Node):
         stats['active_hands'] = ','.join(self.active) or 'none'
         stats['commands'] = self.commands
         stats['clock_resets'] = self.clock_resets
+        stats['hand_dropouts'] = self.hand_dropouts
         status.values = [KeyValue(key=k, value=str(v)) for k, v in stats.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()

@@ -24,6 +24,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
+from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
@@ -169,6 +170,7 @@ class Remote(Node):
         self.dropped_slots = 0   # control periods dropped beyond LOCKSTEP_CATCH_UP
         self.state_sub = None if plant is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
+        self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         self.timer = self.create_timer(self.loop.dt, self.on_control)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
         self.get_logger().info(
@@ -229,6 +231,7 @@ class Remote(Node):
 
     def _control(self):
         now = self._now()
+        self.deadlines.tick(now)
         if self.plant is None:
             self._period(now)
             return
@@ -299,6 +302,7 @@ class Remote(Node):
         """Figures of the run so far (SI units) as a dict."""
         summary = self.loop.summary()
         summary['layout'] = 'composed (lockstep plant)' if self.plant is not None else 'separate'
+        summary['deadline_misses'] = self.deadlines.misses
         summary['lockstep_late_periods'] = self.late_slots
         summary['lockstep_dropped_periods'] = self.dropped_slots
         if self.plant is not None:  # the loop's own periods are on the grid: the timer's here

@@ -60,6 +60,9 @@ PARAMS = [
           'standard deviation of a Gaussian disturbance torque held 1 ms (N m)', lo=0.0,
           hi=100.0),
     Param('disturbance_seed', 0, 'seed of the disturbance noise', lo=0, hi=2**31 - 1),
+    Param('observation_decimation', 10, 'driven in-process (remote_composed), joint_states is '
+          'for tools only: publish every N-th state; run separately it is the control path, '
+          'never decimated', lo=1, hi=100000, read_only=True),
 ]
 
 
@@ -123,6 +126,8 @@ class ScaraSim(Node):
         self.state_pub = self.create_publisher(JointState, 'joint_states', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.driven = driven
+        self.decimation = p['observation_decimation'] if driven else 1
+        self.ticks = 0
         if driven:
             # In-process: the remote advances the plant, hands it commands and has it publish
             # joint_states after each control tick (see remote_composed).
@@ -211,6 +216,9 @@ class ScaraSim(Node):
         """Publish the plant state stamped with the simulated time it belongs to."""
         if self.t_origin is None:
             return  # the clock has not run yet
+        self.ticks += 1
+        if self.ticks % self.decimation:
+            return  # observation only (driven in-process): decimated
         msg = JointState()
         msg.header.stamp = Time(nanoseconds=int(round((self.t_origin + self.plant.t) * 1e9)),
                                 clock_type=self.get_clock().clock_type).to_msg()

@@ -1,0 +1,41 @@
+"""Deadline misses of a periodic loop: periods started more than half a period late.
+
+The model is the one of an rcl timer: periods are due on a grid of step ``period``; a late tick
+at ``now`` runs once and the timer then skips to the first grid point after ``now``. That tick
+serves the newest grid point at or before ``now``, a miss when it is more than half a period
+old; every older grid point it passed is a miss too (that period never started).
+
+>>> monitor = DeadlineMonitor(0.001)
+>>> [monitor.tick(t) for t in (0.0, 0.001, 0.0026, 0.003, 0.0052)]
+[0, 0, 1, 0, 1]
+>>> monitor.misses
+2
+"""
+import math
+
+__all__ = ['DeadlineMonitor']
+
+
+class DeadlineMonitor:
+    """Count late and skipped periods of a loop of period ``period`` (s)."""
+
+    def __init__(self, period):
+        if not period > 0.0:
+            raise ValueError(f'period must be > 0, got {period}')
+        self.period = float(period)
+        self.due = None
+        self.misses = 0
+        self.ticks = 0
+
+    def tick(self, now):
+        """Record a period started at ``now`` (s); return the misses it adds."""
+        self.ticks += 1
+        if self.due is None or now < self.due - self.period:
+            self.due = now + self.period     # first tick, or the clock jumped back
+            return 0
+        lag = now - self.due
+        skipped = max(0, int(math.floor(lag / self.period + 1e-9)))
+        added = skipped + (1 if lag - skipped * self.period > 0.5 * self.period else 0)
+        self.due += (skipped + 1) * self.period
+        self.misses += added
+        return added
