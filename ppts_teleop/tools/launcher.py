@@ -16,7 +16,23 @@ import time
 
 PACKAGE = 'ppts_teleop'
 
-__all__ = ['Graph', 'Launched', 'find_prefix', 'strip_ros_args', 'config_file', 'ros_value']
+__all__ = ['Graph', 'Launched', 'find_prefix', 'strip_ros_args', 'config_file', 'ros_value',
+           'cpu_seconds', 'cpu_shares']
+
+_CLK_TCK = os.sysconf('SC_CLK_TCK')
+
+
+def cpu_seconds(pid):
+    """User + system CPU time (s) used so far by process ``pid`` (``/proc/<pid>/stat``)."""
+    with open(f'/proc/{pid}/stat') as handle:
+        fields = handle.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / _CLK_TCK      # utime, stime (fields 14, 15)
+
+
+def cpu_shares(before, after, wall):
+    """Cores used per name between two :meth:`Graph.cpu_times` snapshots ``wall`` s apart."""
+    return {name: round((after[name] - before[name]) / wall, 3)
+            for name in before if name in after and wall > 0.0}
 
 
 def find_prefix():
@@ -107,6 +123,16 @@ class Graph:
         launched = Launched(name, cmd, proc, log_path, _log=log)
         self.processes.append(launched)
         return launched
+
+    def cpu_times(self):
+        """Return {name: CPU seconds so far} of the running processes."""
+        times = {}
+        for launched in self.processes:
+            try:
+                times[launched.name] = cpu_seconds(launched.proc.pid)
+            except (OSError, IndexError, ValueError):
+                pass  # ended meanwhile
+        return times
 
     def dead(self):
         """List the processes that ended on their own."""

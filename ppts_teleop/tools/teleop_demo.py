@@ -2,15 +2,21 @@
 
 ``teleop_demo --out DIR [--duration S]`` starts the two haptic devices, the Kalman master, the
 0.5 s relay, the SCARA remote and the SCARA plant (the same executables and params files that
-``ros2 run`` uses) and the recorder, lets the simulated operator draw the circle, stops all
+``ros2 run`` uses; the loop remote -> effort_controller/commands -> scara_sim -> joint_states ->
+remote closed over DDS) and the recorder, lets the simulated operator draw the circle, stops all
 with SIGINT, and writes ``DIR/summary.md``, ``DIR/summary.json`` and PNG plots from the bag.
+``--composed`` runs ``remote_composed`` (the plant in the remote's process) instead;
+``--executor single`` the nodes on rclpy's SingleThreadedExecutor instead of the EventsExecutor.
+The CPU time of every process is read from /proc over the run (``cpu_cores`` in summary.json).
 """
 import argparse
 import json
+import os
 import sys
 import time
 
-from ppts_teleop.tools.launcher import config_file, Graph, strip_ros_args
+from ppts_teleop.nodes.runtime import EXECUTOR_ENV, EXECUTORS
+from ppts_teleop.tools.launcher import config_file, cpu_shares, Graph, strip_ros_args
 
 # Topics the demo records. Left out by default, to leave the 2 cores to the control loop:
 # joint_states (the controller_state carries the joint positions at 100 Hz), the twists (the
@@ -33,9 +39,15 @@ def parse_args(argv):
     parser.add_argument('--out', default='report', help='report folder (default: report)')
     parser.add_argument('--duration', type=float, default=20.0,
                         help='seconds of operator motion (default 20)')
-    parser.add_argument('--separate', action='store_true',
-                        help='run remote and scara_sim as two processes, the loop closed over '
-                        'DDS (default: remote_composed, the plant in the remote\'s process)')
+    layout = parser.add_mutually_exclusive_group()
+    layout.add_argument('--separate', dest='composed', action='store_false',
+                        help='remote and scara_sim as two processes, the loop closed over DDS '
+                        '(the default)')
+    layout.add_argument('--composed', dest='composed', action='store_true',
+                        help='remote_composed: the plant in the remote\'s process')
+    parser.set_defaults(composed=False)
+    parser.add_argument('--executor', choices=EXECUTORS, default=None,
+                        help=f'executor of every node (default: ${EXECUTOR_ENV} or events)')
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
@@ -118,16 +130,22 @@ def run(args):
     if bag.exists():
         import shutil
         shutil.rmtree(bag)
-    graph = Graph(out / 'logs')
+    env = dict(os.environ)
+    if args.executor:
+        env[EXECUTOR_ENV] = args.executor
+    graph = Graph(out / 'logs', env=env)
     progress = None
     interrupted = False
+    cpu = {}
     started = time.monotonic()
     try:
-        start_graph(graph, out, not args.separate, args.record_joint_states)
+        start_graph(graph, out, args.composed, args.record_joint_states)
         progress = Progress(args.quiet)
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
             progress.show(time.monotonic() - started, args.duration)
+            if 'before' not in cpu and progress.latest:  # the remote runs: measure from here
+                cpu['before'], cpu['t0'] = graph.cpu_times(), time.monotonic()
             dead = graph.dead()
             if dead:
                 names = ', '.join(p.name for p in dead)
@@ -136,6 +154,8 @@ def run(args):
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if 'before' in cpu:
+            cpu['after'], cpu['t1'] = graph.cpu_times(), time.monotonic()
         statuses = {}
         for group in STOP_ORDER:
             statuses.update(graph.stop(group))
@@ -149,10 +169,18 @@ def run(args):
     if not (bag / 'metadata.yaml').exists():
         print(f'[ERROR] the recorder left no bag in {bag} (see {out / "logs"})', file=sys.stderr)
         return 1
-    summary = write_report(out, bag, statuses, duration=elapsed)
+    run_info = {'layout': 'composed' if args.composed else 'separate',
+                'executor': env.get(EXECUTOR_ENV, 'events')}
+    if 'after' in cpu:
+        shares = cpu_shares(cpu['before'], cpu['after'], cpu['t1'] - cpu['t0'])
+        run_info.update(cpu_cores=shares, cpu_cores_total=round(sum(shares.values()), 3),
+                        cpu_window_s=round(cpu['t1'] - cpu['t0'], 2))
+    summary = write_report(out, bag, statuses, duration=elapsed, run_info=run_info)
     print(f'[teleop_demo] report: {out / "summary.md"}')
-    for key in ('z1_max_after_T', 'eps_bound', 'constraint_violations', 'commands_sent',
-                'control_periods', 'relay_delay_p50', 'e2e_latency_p50'):
+    for key in ('layout', 'z1_max_after_T', 'eps_bound', 'constraint_violations',
+                'commands_sent', 'control_periods', 'deadline_misses', 'hand_dropouts',
+                'relay_delay_p50', 'relay_delay_p99', 'e2e_latency_p50', 'e2e_latency_p99',
+                'cpu_cores_total', 'cpu_cores'):
         print(f'  {key}: {summary.get(key)}')
     failed = {k: v for k, v in statuses.items() if v != 0}
     if failed:

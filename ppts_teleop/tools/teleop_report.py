@@ -52,8 +52,22 @@ def last_summary(topics):
     return json.loads(rows[-1][1].data) if rows else {}
 
 
-def figures(topics, statuses=None, duration=None):
-    """Return the run's figures as a flat dict (SI units); see the keys of summary.json."""
+def master_counter(topics, key):
+    """Return the master's last value of ``key`` on ``/diagnostics`` (int), None if absent."""
+    for _, msg in reversed(topics.get('/diagnostics', [])):
+        for status in msg.status:
+            if status.hardware_id == 'master':
+                for pair in status.values:
+                    if pair.key == key:
+                        return int(pair.value)
+    return None
+
+
+def figures(topics, statuses=None, duration=None, run_info=None):
+    """Return the run's figures as a flat dict (SI units); see the keys of summary.json.
+
+    ``run_info``: what the launcher knows (layout, executor, CPU cores per process), merged in.
+    """
     remote = last_summary(topics)
     table = controller_table(topics)
     delays = relay_delays(topics)
@@ -62,7 +76,8 @@ def figures(topics, statuses=None, duration=None):
     out = {key: remote.get(key) for key in (
         'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'e2e_latency_p50',
-        'e2e_latency_p99', 'T')}
+        'e2e_latency_p99', 'T', 'deadline_misses')}
+    out['hand_dropouts'] = master_counter(topics, 'hand_dropouts')
     out['relay_delay_p50'] = _percentile(delays, 50)
     out['relay_delay_p99'] = _percentile(delays, 99)
     out['relay_delay_samples'] = int(delays.size)
@@ -79,6 +94,7 @@ def figures(topics, statuses=None, duration=None):
                            for side in ('left', 'right')}
     out['exit_statuses'] = statuses or {}
     out['duration'] = duration
+    out.update(run_info or {})
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in out.items()}
 
@@ -107,13 +123,18 @@ def write_markdown(out, fig):
         ('relay delay p99 (s)', 'relay_delay_p99'),
         ('device sample → effort command p50 (s)', 'e2e_latency_p50'),
         ('device sample → effort command p99 (s)', 'e2e_latency_p99'),
+        ('control periods started > half a period late', 'deadline_misses'),
+        ('hand dropouts (hand-timeout events in the master)', 'hand_dropouts'),
+        ('CPU of the whole stack (cores)', 'cpu_cores_total'),
     ]
     lines = ['# Teleoperation run', '',
-             f"Run of {_fmt(fig.get('duration'))} s; settling time T = {_fmt(fig.get('T'))} s. "
+             f"Run of {_fmt(fig.get('duration'))} s, {fig.get('layout', '?')} layout, "
+             f"{fig.get('executor', '?')} executor; settling time T = {_fmt(fig.get('T'))} s. "
              'Guarantees are stated on z1 = e1 + Δkc (Theorem 1 bounds z1, not e1).', '',
              '| figure | value |', '|---|---|']
     lines += [f'| {label} | {_fmt(fig.get(key))} |' for label, key in rows]
-    lines += ['', f"Processes' exit statuses: {fig.get('exit_statuses')}", '',
+    lines += ['', f"CPU cores per process (from /proc over the run): {fig.get('cpu_cores')}",
+              '', f"Processes' exit statuses: {fig.get('exit_statuses')}", '',
               '![paths](paths.png)', '', '![tracking](tracking.png)', '',
               '![triggers](triggers.png)', '']
     (out / 'summary.md').write_text('\n'.join(lines))
@@ -217,11 +238,11 @@ def _end_effector_paths(table):
     return {'desired': desired, 'actual': actual}
 
 
-def write_report(out, bag, statuses=None, duration=None):
+def write_report(out, bag, statuses=None, duration=None, run_info=None):
     """Write summary.json, summary.md and the plots for the run recorded in ``bag``."""
     out = Path(out)
     topics = read_run(bag)
-    fig = figures(topics, statuses, duration)
+    fig = figures(topics, statuses, duration, run_info)
     (out / 'summary.json').write_text(json.dumps(fig, indent=2, sort_keys=True))
     plot(out, topics)
     write_markdown(out, fig)
