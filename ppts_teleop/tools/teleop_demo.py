@@ -44,7 +44,7 @@ def parse_args(argv):
                         help='remote and scara_sim as two processes, the loop closed over DDS '
                         '(the default)')
     layout.add_argument('--composed', dest='composed', action='store_true',
-                        help='remote_composed: the plant in the remote\'s process')
+                        help="remote_composed: the plant in the remote's process")
     parser.set_defaults(composed=False)
     parser.add_argument('--executor', choices=EXECUTORS, default=None,
                         help=f'executor of every node (default: ${EXECUTOR_ENV} or events)')
