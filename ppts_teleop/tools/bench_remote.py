@@ -6,7 +6,8 @@ process (``remote_composed``), each fed by an in-process publisher of delayed co
 the paper's 9 cm circle at 100 Hz. Measures per configuration: CPU share of each process (from
 /proc, in units of one core), the control-loop period p50/p99, the feedback age (control time
 minus the stamp of the joint state used) p50/p99, accuracy (max |z1|, |e1| after T), trigger
-counts and e2e latency, read from ``remote/summary``.
+counts, deadline misses and e2e latency, read from ``remote/summary``. Each layout runs on both
+executors (``PPTS_EXECUTOR`` = ``events``, ``single``).
 
 Needs the shell set-up of a ROS run (AMENT_PREFIX_PATH, install/setup.bash). Uses
 ROS_DOMAIN_ID from the environment (default 42) on localhost only.
@@ -22,6 +23,9 @@ import tempfile
 import threading
 import time
 
+from ppts_teleop.nodes.runtime import EXECUTOR_ENV
+from ppts_teleop.tools.launcher import cpu_seconds
+
 PACKAGE = 'ppts_teleop'
 CIRCLE_RADIUS = 0.09   # m, Section IV.B
 CIRCLE_PERIOD = 4.0    # s
@@ -33,13 +37,6 @@ def _prefix():
         if entry and (Path(entry) / 'lib' / PACKAGE).is_dir():
             return Path(entry)
     raise RuntimeError('ppts_teleop is not on AMENT_PREFIX_PATH: source install/setup.bash')
-
-
-def _cpu_seconds(pid):
-    """User + system CPU time (s) of a process from /proc/<pid>/stat."""
-    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    ticks = os.sysconf('SC_CLK_TCK')
-    return (int(fields[11]) + int(fields[12])) / ticks
 
 
 class _PosePublisher:
@@ -94,12 +91,13 @@ class _PosePublisher:
         self._rclpy.try_shutdown(context=self.context)
 
 
-def _start(exe, params_files, log_dir):
+def _start(exe, params_files, log_dir, executor):
     cmd = [str(_prefix() / 'lib' / PACKAGE / exe), '--ros-args']
     for path in params_files:
         cmd += ['--params-file', str(path)]
     log = open(Path(log_dir) / f'{exe}.log', 'wb')
-    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            env=dict(os.environ, **{EXECUTOR_ENV: executor}))
 
 
 def _stop(proc):
@@ -112,23 +110,24 @@ def _stop(proc):
         return proc.wait(5.0)
 
 
-def _measure(layout, duration, warmup):
-    """Run one layout ('separate' or 'composed'); return its figures."""
+def _measure(layout, duration, warmup, executor='events'):
+    """Run one layout ('separate' or 'composed') on ``executor``; return its figures."""
     config = _prefix() / 'share' / PACKAGE / 'config'
     sim_yaml, remote_yaml = config / 'scara_sim.yaml', config / 'remote.yaml'
     log_dir = tempfile.mkdtemp(prefix=f'bench_remote_{layout}_')
     poses = _PosePublisher()
     if layout == 'separate':
-        procs = {'scara_sim': _start('scara_sim', [sim_yaml], log_dir),
-                 'remote': _start('remote', [remote_yaml], log_dir)}
+        procs = {'scara_sim': _start('scara_sim', [sim_yaml], log_dir, executor),
+                 'remote': _start('remote', [remote_yaml], log_dir, executor)}
     else:
-        procs = {'remote_composed': _start('remote_composed', [sim_yaml, remote_yaml], log_dir)}
+        procs = {'remote_composed': _start('remote_composed', [sim_yaml, remote_yaml], log_dir,
+                                            executor)}
     try:
         time.sleep(warmup)
-        cpu0 = {name: _cpu_seconds(p.pid) for name, p in procs.items()}
+        cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
         w0 = time.monotonic()
         time.sleep(duration)
-        cpu1 = {name: _cpu_seconds(p.pid) for name, p in procs.items()}
+        cpu1 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
         wall = time.monotonic() - w0
         time.sleep(1.2)  # one more summary
         summary = poses.summary or {}
@@ -140,7 +139,7 @@ def _measure(layout, duration, warmup):
     for key in ('control_periods', 'commands_sent', 'trigger_counts', 'constraint_violations',
                 'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
                 'control_period_p50', 'control_period_p99', 'feedback_age_p50',
-                'feedback_age_p99', 'e2e_latency_p50', 'e2e_latency_p99'):
+                'feedback_age_p99', 'e2e_latency_p50', 'e2e_latency_p99', 'deadline_misses'):
         out[key] = summary.get(key)
     if summary.get('control_periods'):
         out['event_share'] = summary['commands_sent'] / summary['control_periods']
@@ -149,11 +148,11 @@ def _measure(layout, duration, warmup):
 
 
 def run(duration=8.0, warmup=4.0) -> dict:
-    """Measure both layouts; return {'separate': {...}, 'composed': {...}} (s, core shares)."""
+    """Measure both layouts on both executors; return {'separate/events': {...}, ...}."""
     os.environ.setdefault('ROS_DOMAIN_ID', '42')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    return {'separate': _measure('separate', duration, warmup),
-            'composed': _measure('composed', duration, warmup)}
+    return {f'{layout}/{executor}': _measure(layout, duration, warmup, executor)
+            for executor in ('events', 'single') for layout in ('separate', 'composed')}
 
 
 def main():

@@ -25,8 +25,13 @@ RECORDED = ['/haptic/left/pose', '/haptic/right/pose', '/master/command_pose',
             '/delayed/command_pose', '/effort_controller/commands', '/remote/controller_state',
             '/remote/trigger_events', '/remote/summary', '/diagnostics']
 
-# The control loop (remote, plant) keeps the default priority; the rest yields to it.
+# The recorder yields the CPU to the rest (niceness); the timed path (plant, remote, relay)
+# asks for SCHED_FIFO at this priority where permitted (--realtime-priority, 0: off).
 BACKGROUND = 15
+REALTIME_PRIORITY = 10
+
+# CPU is measured from this many seconds into the motion (the devices' start-up left out).
+CPU_FROM = 2.0
 
 # Stop order: the operator first, the recorder last, so that it receives everything.
 STOP_ORDER = [['haptic_left', 'haptic_right'], ['master'], ['relay'], ['remote', 'scara_sim',
@@ -48,6 +53,9 @@ def parse_args(argv):
     parser.set_defaults(composed=False)
     parser.add_argument('--executor', choices=EXECUTORS, default=None,
                         help=f'executor of every node (default: ${EXECUTOR_ENV} or events)')
+    parser.add_argument('--realtime-priority', type=int, default=REALTIME_PRIORITY,
+                        metavar='N', help='SCHED_FIFO priority 1..99 of plant, remote and relay '
+                        f'where the system permits it (default {REALTIME_PRIORITY}; 0: off)')
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
@@ -57,21 +65,31 @@ def parse_args(argv):
     return args
 
 
-def start_graph(graph, out, composed, record_joint_states):
-    """Start recorder, plant, remote, relay, master and both devices; return the recorder."""
+def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
+                remote_ready=None):
+    """Start recorder, plant, remote, relay, master and both devices; return the recorder.
+
+    ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant,
+    remote, relay), where the system permits it (else each says so once and runs on). The
+    operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
+    start-up does not starve the devices.
+    """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
     recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
+    timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
     if composed:
         graph.start('remote_composed', params_files=[config_file('remote.yaml'),
-                                                     config_file('scara_sim.yaml')])
+                                                     config_file('scara_sim.yaml')], params=timed)
     else:
-        graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')])
-        graph.start('remote', params_files=[config_file('remote.yaml')])
-    graph.start('relay', params_files=[config_file('relay.yaml')], nice=BACKGROUND)
-    graph.start('master', params_files=[config_file('master.yaml')], nice=BACKGROUND)
+        graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')], params=timed)
+        graph.start('remote', params_files=[config_file('remote.yaml')], params=timed)
+    if remote_ready is not None:
+        remote_ready()
+    graph.start('relay', params_files=[config_file('relay.yaml')], params=timed)
+    graph.start('master', params_files=[config_file('master.yaml')])
     for side in ('left', 'right'):
-        graph.start('haptic_device', name=f'haptic_{side}', nice=BACKGROUND,
+        graph.start('haptic_device', name=f'haptic_{side}',
                     params_files=[config_file('haptic_device.yaml')], params={'side': side})
     return recorder
 
@@ -95,6 +113,12 @@ class Progress:
             return json.loads(self.summaries[-1][1].data) if self.summaries else {}
         except ValueError:
             return {}
+
+    def wait_remote(self, timeout=30.0):
+        """Wait (at most ``timeout`` s) for the remote's first summary."""
+        deadline = time.monotonic() + timeout
+        while not self.summaries and time.monotonic() < deadline:
+            time.sleep(0.1)
 
     def show(self, elapsed, duration):
         """Print the progress line."""
@@ -139,12 +163,14 @@ def run(args):
     cpu = {}
     started = time.monotonic()
     try:
-        start_graph(graph, out, args.composed, args.record_joint_states)
         progress = Progress(args.quiet)
+        start_graph(graph, out, args.composed, args.record_joint_states,
+                    args.realtime_priority, remote_ready=progress.wait_remote)
+        started = time.monotonic()  # the operator's motion starts now
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
             progress.show(time.monotonic() - started, args.duration)
-            if 'before' not in cpu and progress.latest:  # the remote runs: measure from here
+            if 'before' not in cpu and time.monotonic() - started > CPU_FROM:
                 cpu['before'], cpu['t0'] = graph.cpu_times(), time.monotonic()
             dead = graph.dead()
             if dead:
@@ -154,6 +180,7 @@ def run(args):
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        stop_wall = time.time()  # hand dropouts are counted up to here (not the stop's)
         if 'before' in cpu:
             cpu['after'], cpu['t1'] = graph.cpu_times(), time.monotonic()
         statuses = {}
@@ -170,12 +197,14 @@ def run(args):
         print(f'[ERROR] the recorder left no bag in {bag} (see {out / "logs"})', file=sys.stderr)
         return 1
     run_info = {'layout': 'composed' if args.composed else 'separate',
-                'executor': env.get(EXECUTOR_ENV, 'events')}
+                'executor': env.get(EXECUTOR_ENV, 'events'),
+                'realtime_priority': args.realtime_priority}
     if 'after' in cpu:
         shares = cpu_shares(cpu['before'], cpu['after'], cpu['t1'] - cpu['t0'])
         run_info.update(cpu_cores=shares, cpu_cores_total=round(sum(shares.values()), 3),
                         cpu_window_s=round(cpu['t1'] - cpu['t0'], 2))
-    summary = write_report(out, bag, statuses, duration=elapsed, run_info=run_info)
+    summary = write_report(out, bag, statuses, duration=elapsed, run_info=run_info,
+                           until=stop_wall)
     print(f'[teleop_demo] report: {out / "summary.md"}')
     for key in ('layout', 'z1_max_after_T', 'eps_bound', 'constraint_violations',
                 'commands_sent', 'control_periods', 'deadline_misses', 'hand_dropouts',

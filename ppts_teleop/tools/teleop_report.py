@@ -52,9 +52,14 @@ def last_summary(topics):
     return json.loads(rows[-1][1].data) if rows else {}
 
 
-def master_counter(topics, key):
-    """Return the master's last value of ``key`` on ``/diagnostics`` (int), None if absent."""
-    for _, msg in reversed(topics.get('/diagnostics', [])):
+def master_counter(topics, key, until=None):
+    """Return the master's last value of ``key`` on ``/diagnostics`` (int), None if absent.
+
+    ``until``: only diagnostics recorded before this time (s, the bag's receive clock).
+    """
+    for t, msg in reversed(topics.get('/diagnostics', [])):
+        if until is not None and t > until:
+            continue
         for status in msg.status:
             if status.hardware_id == 'master':
                 for pair in status.values:
@@ -63,10 +68,11 @@ def master_counter(topics, key):
     return None
 
 
-def figures(topics, statuses=None, duration=None, run_info=None):
+def figures(topics, statuses=None, duration=None, run_info=None, until=None):
     """Return the run's figures as a flat dict (SI units); see the keys of summary.json.
 
     ``run_info``: what the launcher knows (layout, executor, CPU cores per process), merged in.
+    ``until``: when the stop began (s, bag clock); the hands' stop is no dropout.
     """
     remote = last_summary(topics)
     table = controller_table(topics)
@@ -77,7 +83,7 @@ def figures(topics, statuses=None, duration=None, run_info=None):
         'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'e2e_latency_p50',
         'e2e_latency_p99', 'T', 'deadline_misses')}
-    out['hand_dropouts'] = master_counter(topics, 'hand_dropouts')
+    out['hand_dropouts'] = master_counter(topics, 'hand_dropouts', until)
     out['relay_delay_p50'] = _percentile(delays, 50)
     out['relay_delay_p99'] = _percentile(delays, 99)
     out['relay_delay_samples'] = int(delays.size)
@@ -238,11 +244,11 @@ def _end_effector_paths(table):
     return {'desired': desired, 'actual': actual}
 
 
-def write_report(out, bag, statuses=None, duration=None, run_info=None):
+def write_report(out, bag, statuses=None, duration=None, run_info=None, until=None):
     """Write summary.json, summary.md and the plots for the run recorded in ``bag``."""
     out = Path(out)
     topics = read_run(bag)
-    fig = figures(topics, statuses, duration, run_info)
+    fig = figures(topics, statuses, duration, run_info, until)
     (out / 'summary.json').write_text(json.dumps(fig, indent=2, sort_keys=True))
     plot(out, topics)
     write_markdown(out, fig)
