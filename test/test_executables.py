@@ -67,3 +67,100 @@ def test_starts_and_exits_zero_on_sigint(exe, tmp_path):
         finally:
             status = proc.interrupt(timeout=10.0)
     assert status == 0, f'{exe} exit status {status} after SIGINT:\n{proc.output()}'
+
+
+# The node executables (each spins in ppts_teleop.nodes.runtime).
+NODES = ['haptic_device', 'master', 'relay', 'remote', 'scara_sim', 'remote_composed',
+         'recorder']
+
+
+def _started(probe, proc, exe, node_name):
+    return harness.wait_for(
+        lambda: not proc.alive() or node_name in probe.node.get_node_names()
+        or (exe == 'recorder' and proc.output().strip() != ''), timeout=40.0)
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('stop', ['SIGTERM', 'SIGINT twice'])
+@pytest.mark.parametrize('exe', NODES)
+def test_exits_zero_on_sigterm_and_on_a_second_sigint(exe, stop, tmp_path):
+    """SIGTERM, and a second SIGINT during the clean-up, also end a node with 0, no traceback."""
+    import signal
+
+    args = TOOL_ARGS.get(exe, lambda tmp: [])(tmp_path)
+    node_name = f'stop_{exe}'
+    with Probe('executables_stop_probe') as probe:
+        proc = harness.NodeProcess(exe, args=args, ros_args=['-r', f'__node:={node_name}'])
+        try:
+            assert _started(probe, proc, exe, node_name), proc.output()
+            assert proc.alive(), proc.output()
+            if stop == 'SIGTERM':
+                proc.proc.send_signal(signal.SIGTERM)
+            else:
+                proc.proc.send_signal(signal.SIGINT)
+                time.sleep(0.02)
+                proc.proc.send_signal(signal.SIGINT)
+            status = proc.wait(10.0)
+        finally:
+            if proc.alive():
+                proc.interrupt()
+    assert status == 0, f'{exe} exit status {status} after {stop}:\n{proc.output()}'
+    assert 'Traceback' not in proc.output(), proc.output()
+
+
+@pytest.mark.ros
+def test_the_old_executor_can_be_chosen_and_a_bad_choice_is_refused():
+    """PPTS_EXECUTOR=single runs the SingleThreadedExecutor (exit 0); an unknown name: exit 2."""
+    with Probe('executables_executor_probe') as probe:
+        proc = harness.NodeProcess('haptic_device', env={'PPTS_EXECUTOR': 'single'},
+                                   ros_args=['-r', '__node:=single_haptic'])
+        try:
+            assert _started(probe, proc, 'haptic_device', 'single_haptic'), proc.output()
+            assert proc.alive(), proc.output()
+        finally:
+            status = proc.interrupt(timeout=10.0)
+    assert status == 0, proc.output()
+    bad = harness.NodeProcess('haptic_device', env={'PPTS_EXECUTOR': 'bogus'})
+    assert bad.wait(30.0) == 2, bad.output()
+    assert "PPTS_EXECUTOR='bogus'" in bad.output()
+
+
+def _threads_of(pid):
+    return [Path(f'/proc/{pid}/task/{tid}') for tid in os.listdir(f'/proc/{pid}/task')]
+
+
+@pytest.mark.ros
+def test_cpu_affinity_and_nice_apply_to_every_thread():
+    """cpu_affinity and nice parameters reach all threads of the process (DDS threads too)."""
+    cpu = sorted(os.sched_getaffinity(0))[0]
+    with Probe('executables_sched_probe') as probe:
+        proc = harness.NodeProcess('haptic_device', params={'cpu_affinity': [cpu], 'nice': 7},
+                                   ros_args=['-r', '__node:=sched_haptic'])
+        try:
+            assert _started(probe, proc, 'haptic_device', 'sched_haptic'), proc.output()
+            assert harness.wait_for(lambda: 'scheduling' in proc.output(), 10.0), proc.output()
+            threads = _threads_of(proc.proc.pid)
+            assert len(threads) > 1
+            for task in threads:
+                assert os.sched_getaffinity(int(task.name)) == {cpu}
+                nice = int((task / 'stat').read_text().rsplit(')', 1)[1].split()[16])
+                assert nice == 7, task
+        finally:
+            status = proc.interrupt(timeout=10.0)
+    assert status == 0, proc.output()
+
+
+@pytest.mark.ros
+def test_an_impossible_scheduling_request_warns_once_and_runs_on():
+    """A CPU id that does not exist: one warning, the node runs with the default scheduling."""
+    with Probe('executables_sched_bad_probe') as probe:
+        proc = harness.NodeProcess('haptic_device', params={'cpu_affinity': [4095]},
+                                   ros_args=['-r', '__node:=sched_bad_haptic'])
+        try:
+            assert _started(probe, proc, 'haptic_device', 'sched_bad_haptic'), proc.output()
+            assert harness.wait_for(lambda: 'scheduling not applied' in proc.output(), 10.0)
+            assert proc.alive(), proc.output()
+            assert proc.output().count('scheduling not applied') == 1
+        finally:
+            status = proc.interrupt(timeout=10.0)
+    assert status == 0, proc.output()
