@@ -6,7 +6,7 @@ variable ``PPTS_EXECUTOR`` = ``events`` (default), ``single`` or ``multi`` choos
 
 Stopping: SIGINT and SIGTERM only set a flag (Python handlers; rclpy installs none), the spin
 loop returns within ``SPIN_SLICE`` and the nodes are destroyed; the exit status is 0 and a second
-signal during the clean-up is ignored. ``EventsExecutor.spin()`` itself never returns on a
+signal during the clean-up or the interpreter's exit is ignored (the process is on its way out). ``EventsExecutor.spin()`` itself never returns on a
 signal, hence the loop of bounded ``spin_until_future_complete`` slices.
 
 Scheduling, generic parameters of every node (read-only, applied to all threads of the process
@@ -195,7 +195,10 @@ def run_nodes(factories, args=None, multithreaded=False):
         if executor is not None:
             executor.shutdown(timeout_sec=0.5)
         rclpy.try_shutdown()
-        # The handlers stay: a late signal while the interpreter exits is ignored too.
+        # Python resets its own handlers to the default (die) while the interpreter exits, but
+        # leaves SIG_IGN alone: a late signal during that exit is ignored too.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return 0
 
 

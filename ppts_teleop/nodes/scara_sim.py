@@ -60,7 +60,7 @@ PARAMS = [
           'standard deviation of a Gaussian disturbance torque held 1 ms (N m)', lo=0.0,
           hi=100.0),
     Param('disturbance_seed', 0, 'seed of the disturbance noise', lo=0, hi=2**31 - 1),
-    Param('observation_decimation', 10, 'driven in-process (remote_composed), joint_states is '
+    Param('observation_decimation', 1, 'driven in-process (remote_composed), joint_states is '
           'for tools only: publish every N-th state; run separately it is the control path, '
           'never decimated', lo=1, hi=100000, read_only=True),
 ]

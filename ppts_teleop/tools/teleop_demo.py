@@ -29,6 +29,8 @@ RECORDED = ['/haptic/left/pose', '/haptic/right/pose', '/master/command_pose',
 # asks for SCHED_FIFO at this priority where permitted (--realtime-priority, 0: off).
 BACKGROUND = 15
 REALTIME_PRIORITY = 10
+# remote_composed: joint_states (not the control path there) every 10th control period.
+OBSERVATION_DECIMATION = 10
 
 # CPU is measured from this many seconds into the motion (the devices' start-up left out).
 CPU_FROM = 2.0
@@ -78,9 +80,10 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
     recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
     timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
-    if composed:
+    if composed:  # joint_states is for tools only there: decimated as controller_state is
         graph.start('remote_composed', params_files=[config_file('remote.yaml'),
-                                                     config_file('scara_sim.yaml')], params=timed)
+                                                     config_file('scara_sim.yaml')],
+                    params={**timed, 'observation_decimation': OBSERVATION_DECIMATION})
     else:
         graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')], params=timed)
         graph.start('remote', params_files=[config_file('remote.yaml')], params=timed)
