@@ -20,7 +20,12 @@ def main(argv=None):
         figures = module.run()
         figures['bench_wall_s'] = round(time.monotonic() - started, 1)
         for key, value in figures.items():
-            print(f'  {key}: {value}')
+            if isinstance(value, dict) and '/' in key:  # one configuration (layout/executor)
+                print(f'  -- {key}')
+                for name, figure in value.items():
+                    print(f'     {name}: {figure}')
+            else:
+                print(f'  {key}: {value}')
         results[name] = figures
     print(json.dumps(results, indent=1, default=str))
     return 0
