@@ -6,8 +6,9 @@ variable ``PPTS_EXECUTOR`` = ``events`` (default), ``single`` or ``multi`` choos
 
 Stopping: SIGINT and SIGTERM only set a flag (Python handlers; rclpy installs none), the spin
 loop returns within ``SPIN_SLICE`` and the nodes are destroyed; the exit status is 0 and a second
-signal during the clean-up or the interpreter's exit is ignored (the process is on its way out). ``EventsExecutor.spin()`` itself never returns on a
-signal, hence the loop of bounded ``spin_until_future_complete`` slices.
+signal during the clean-up or the interpreter's exit is ignored. ``EventsExecutor.spin()``
+itself never returns on a signal, hence the loop of bounded ``spin_until_future_complete``
+slices.
 
 Scheduling, generic parameters of every node (read-only, applied to all threads of the process
 once the nodes exist; the process-wide result is the last node's non-default value):

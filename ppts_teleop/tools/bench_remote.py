@@ -120,8 +120,8 @@ def _measure(layout, duration, warmup, executor='events'):
         procs = {'scara_sim': _start('scara_sim', [sim_yaml], log_dir, executor),
                  'remote': _start('remote', [remote_yaml], log_dir, executor)}
     else:
-        procs = {'remote_composed': _start('remote_composed', [sim_yaml, remote_yaml], log_dir,
-                                            executor)}
+        procs = {'remote_composed': _start('remote_composed', [sim_yaml, remote_yaml],
+                                           log_dir, executor)}
     try:
         time.sleep(warmup)
         cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}

@@ -28,7 +28,7 @@ def demo(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def run(demo):
-    """The run's bag, deserialized: topic -> [(receive time s, message)]."""
+    """Return the run's bag, deserialized: topic -> [(receive time s, message)]."""
     return read_run(demo[0] / 'bag')
 
 
