@@ -22,8 +22,8 @@ def main(argv=None):
         for key, value in figures.items():
             if isinstance(value, dict) and '/' in key:  # one configuration (layout/executor)
                 print(f'  -- {key}')
-                for name, figure in value.items():
-                    print(f'     {name}: {figure}')
+                for label, figure in value.items():
+                    print(f'     {label}: {figure}')
             else:
                 print(f'  {key}: {value}')
         results[name] = figures
