@@ -52,20 +52,28 @@ def last_summary(topics):
     return json.loads(rows[-1][1].data) if rows else {}
 
 
-def master_counter(topics, key, until=None):
-    """Return the master's last value of ``key`` on ``/diagnostics`` (int), None if absent.
+def last_diagnostic(topics, hardware_id, key, until=None):
+    """Return the last value (str) of ``key`` that ``hardware_id`` put on ``/diagnostics``.
 
-    ``until``: only diagnostics recorded before this time (s, the bag's receive clock).
+    ``until``: only diagnostics recorded before this time (s, the bag's receive clock). None
+    when absent.
     """
     for t, msg in reversed(topics.get('/diagnostics', [])):
         if until is not None and t > until:
             continue
         for status in msg.status:
-            if status.hardware_id == 'master':
+            if status.hardware_id == hardware_id:
                 for pair in status.values:
                     if pair.key == key:
-                        return int(pair.value)
+                        return pair.value
     return None
+
+
+def _number(text, kind=float):
+    try:
+        return None if text is None else kind(text)
+    except ValueError:
+        return None
 
 
 def figures(topics, statuses=None, duration=None, run_info=None, until=None):
@@ -83,7 +91,12 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
         'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'e2e_latency_p50',
         'e2e_latency_p99', 'T', 'deadline_misses')}
-    out['hand_dropouts'] = master_counter(topics, 'hand_dropouts', until)
+    out['hand_dropouts'] = _number(last_diagnostic(topics, 'master', 'hand_dropouts', until),
+                                   int)
+    # The relay's own release - arrival (its recent window), beside the recorder's view above.
+    for q in ('p50', 'p99'):
+        out[f'relay_own_delay_{q}'] = _number(
+            last_diagnostic(topics, 'relay', f'delay_{q}_s', until))
     out['relay_delay_p50'] = _percentile(delays, 50)
     out['relay_delay_p99'] = _percentile(delays, 99)
     out['relay_delay_samples'] = int(delays.size)
@@ -127,6 +140,7 @@ def write_markdown(out, fig):
         ('share of periods with a command', 'command_share'),
         ('relay delay p50 (s)', 'relay_delay_p50'),
         ('relay delay p99 (s)', 'relay_delay_p99'),
+        ("relay delay p99, the relay's own release − arrival (s)", 'relay_own_delay_p99'),
         ('device sample → effort command p50 (s)', 'e2e_latency_p50'),
         ('device sample → effort command p99 (s)', 'e2e_latency_p99'),
         ('control periods started > half a period late', 'deadline_misses'),
