@@ -1,6 +1,6 @@
 """Process entry points for nodes: one executor, clean stops, optional CPU scheduling.
 
-Every executable spins its nodes here. The executor is rclpy's ``EventsExecutor`` (about a third
+Every executable spins its nodes here. The executor is rclpy's ``EventsExecutor`` (half or less
 of the CPU of ``SingleThreadedExecutor`` per message, docs/performance.md); the environment
 variable ``PPTS_EXECUTOR`` = ``events`` (default), ``single`` or ``multi`` chooses it.
 
