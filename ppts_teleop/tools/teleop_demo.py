@@ -35,9 +35,10 @@ OBSERVATION_DECIMATION = 10
 # CPU is measured from this many seconds into the motion (the devices' start-up left out).
 CPU_FROM = 2.0
 
-# Stop order: the operator first, the recorder last, so that it receives everything.
-STOP_ORDER = [['haptic_left', 'haptic_right'], ['master'], ['relay'], ['remote', 'scara_sim',
-              'remote_composed'], ['recorder']]
+# Stop order: the operator first, the controller before its plant (no stale-feedback stop at
+# the end), the recorder last, so that it receives everything.
+STOP_ORDER = [['haptic_left', 'haptic_right'], ['master'], ['relay'], ['remote',
+              'remote_composed'], ['scara_sim'], ['recorder']]
 
 
 def parse_args(argv):

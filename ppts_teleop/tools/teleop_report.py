@@ -101,6 +101,9 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
     out['relay_delay_p99'] = _percentile(delays, 99)
     out['relay_delay_samples'] = int(delays.size)
     out['commands_recorded'] = len(commands)
+    # Zero efforts the remote sends when joint_states went stale (not trigger events).
+    out['zero_commands_recorded'] = sum(1 for _, msg in commands
+                                        if len(msg.data) and not any(msg.data))
     out['trigger_events_recorded'] = len(events)
     if out['commands_sent'] and out['control_periods']:
         out['command_share'] = out['commands_sent'] / out['control_periods']

@@ -97,9 +97,10 @@ def test_relay_forwards_every_command_unchanged_in_order_and_never_early(demo, r
 @pytest.mark.slow
 @pytest.mark.ros
 def test_commands_only_on_events_and_the_counters(demo):
-    """Commands published = trigger events, below one per period; deadline and hand counters."""
+    """Commands = trigger events (+ zero efforts on stale feedback), below one per period."""
     _, summary, _ = demo
-    assert summary['commands_recorded'] == summary['trigger_events_recorded']
+    assert summary['commands_recorded'] == summary['trigger_events_recorded'] \
+        + summary['zero_commands_recorded']
     # The remote's self-report is at most 1 s older than the end of the recording.
     assert 0.8 * summary['commands_recorded'] <= summary['commands_sent'] \
         <= summary['commands_recorded']
