@@ -25,6 +25,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from ppts_teleop.core.closed_loop import ClosedLoop
+from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
@@ -184,6 +185,7 @@ class Remote(Node):
         self.state_decimation = p['state_decimation']
         self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
+        self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         self.timer = self.create_timer(self.loop.dt, self.on_control)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
         self.get_logger().info(
@@ -248,6 +250,7 @@ class Remote(Node):
 
     def _control(self):
         now = self._now()
+        self.deadlines.tick(now)
         closed = self.closed_loop
         if closed is None:
             self._period(now)
@@ -320,6 +323,7 @@ class Remote(Node):
         summary['layout'] = 'composed (lockstep plant)' if closed is not None else 'separate'
         summary['lockstep_late_periods'] = 0 if closed is None else closed.late_periods
         summary['lockstep_dropped_periods'] = 0 if closed is None else closed.dropped_periods
+        summary['deadline_misses'] = self.deadlines.misses
         if closed is not None:  # the loop's own periods are on the grid: the timer's here
             summary['timer_period_p50'] = RunStats.percentile(self.tick_periods, 50)
             summary['timer_period_p99'] = RunStats.percentile(self.tick_periods, 99)

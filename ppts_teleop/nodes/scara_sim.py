@@ -58,6 +58,9 @@ PARAMS = [
           'standard deviation of a Gaussian disturbance torque held 1 ms (N m)', lo=0.0,
           hi=100.0),
     Param('disturbance_seed', 0, 'seed of the disturbance noise', lo=0, hi=2**31 - 1),
+    Param('observation_decimation', 1, 'driven in-process (remote_composed), joint_states is '
+          'for tools only: publish every N-th state; run separately it is the control path, '
+          'never decimated', lo=1, hi=100000, read_only=True),
 ]
 
 
@@ -93,6 +96,8 @@ class ScaraSim(Node):
         self.state_pub = self.create_publisher(JointState, 'joint_states', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.driven = driven
+        self.decimation = p['observation_decimation'] if driven else 1
+        self.ticks = 0
         if driven:
             self.command_sub = None
             self.timer = None
@@ -136,6 +141,9 @@ class ScaraSim(Node):
             reading = self.hardware.read()
         if reading.t != reading.t:
             return  # the clock has not run yet (NaN time)
+        self.ticks += 1
+        if self.ticks % self.decimation:
+            return  # observation only (driven in-process): decimated
         msg = self._state
         stamp = msg.header.stamp
         stamp.sec, stamp.nanosec = divmod(int(round(reading.t * 1e9)), 1_000_000_000)

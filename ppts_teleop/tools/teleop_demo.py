@@ -2,15 +2,21 @@
 
 ``teleop_demo --out DIR [--duration S]`` starts the two haptic devices, the Kalman master, the
 0.5 s relay, the SCARA remote and the SCARA plant (the same executables and params files that
-``ros2 run`` uses) and the recorder, lets the simulated operator draw the circle, stops all
+``ros2 run`` uses; the loop remote -> effort_controller/commands -> scara_sim -> joint_states ->
+remote closed over DDS) and the recorder, lets the simulated operator draw the circle, stops all
 with SIGINT, and writes ``DIR/summary.md``, ``DIR/summary.json`` and PNG plots from the bag.
+``--composed`` runs ``remote_composed`` (the plant in the remote's process) instead;
+``--executor single`` the nodes on rclpy's SingleThreadedExecutor instead of the EventsExecutor.
+The CPU time of every process is read from /proc over the run (``cpu_cores`` in summary.json).
 """
 import argparse
 import json
+import os
 import sys
 import time
 
-from ppts_teleop.tools.launcher import config_file, Graph, strip_ros_args
+from ppts_teleop.nodes.runtime import EXECUTOR_ENV, EXECUTORS
+from ppts_teleop.tools.launcher import config_file, cpu_shares, Graph, strip_ros_args
 
 # Topics the demo records. Left out by default, to leave the 2 cores to the control loop:
 # joint_states (the controller_state carries the joint positions at 100 Hz), the twists (the
@@ -19,12 +25,20 @@ RECORDED = ['/haptic/left/pose', '/haptic/right/pose', '/master/command_pose',
             '/delayed/command_pose', '/effort_controller/commands', '/remote/controller_state',
             '/remote/trigger_events', '/remote/summary', '/diagnostics']
 
-# The control loop (remote, plant) keeps the default priority; the rest yields to it.
+# The recorder yields the CPU to the rest (niceness); the timed path (plant, remote, relay)
+# asks for SCHED_FIFO at this priority where permitted (--realtime-priority, 0: off).
 BACKGROUND = 15
+REALTIME_PRIORITY = 10
+# remote_composed: joint_states (not the control path there) every 10th control period.
+OBSERVATION_DECIMATION = 10
 
-# Stop order: the operator first, the recorder last, so that it receives everything.
-STOP_ORDER = [['haptic_left', 'haptic_right'], ['master'], ['relay'], ['remote', 'scara_sim',
-              'remote_composed'], ['recorder']]
+# CPU is measured from this many seconds into the motion (the devices' start-up left out).
+CPU_FROM = 2.0
+
+# Stop order: the operator first, the controller before its plant (no stale-feedback stop at
+# the end), the recorder last, so that it receives everything.
+STOP_ORDER = [['haptic_left', 'haptic_right'], ['master'], ['relay'], ['remote',
+              'remote_composed'], ['scara_sim'], ['recorder']]
 
 
 def parse_args(argv):
@@ -33,9 +47,18 @@ def parse_args(argv):
     parser.add_argument('--out', default='report', help='report folder (default: report)')
     parser.add_argument('--duration', type=float, default=20.0,
                         help='seconds of operator motion (default 20)')
-    parser.add_argument('--separate', action='store_true',
-                        help='run remote and scara_sim as two processes, the loop closed over '
-                        'DDS (default: remote_composed, the plant in the remote\'s process)')
+    layout = parser.add_mutually_exclusive_group()
+    layout.add_argument('--separate', dest='composed', action='store_false',
+                        help='remote and scara_sim as two processes, the loop closed over DDS '
+                        '(the default)')
+    layout.add_argument('--composed', dest='composed', action='store_true',
+                        help="remote_composed: the plant in the remote's process")
+    parser.set_defaults(composed=False)
+    parser.add_argument('--executor', choices=EXECUTORS, default=None,
+                        help=f'executor of every node (default: ${EXECUTOR_ENV} or events)')
+    parser.add_argument('--realtime-priority', type=int, default=REALTIME_PRIORITY,
+                        metavar='N', help='SCHED_FIFO priority 1..99 of plant, remote and relay '
+                        f'where the system permits it (default {REALTIME_PRIORITY}; 0: off)')
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
@@ -45,21 +68,32 @@ def parse_args(argv):
     return args
 
 
-def start_graph(graph, out, composed, record_joint_states):
-    """Start recorder, plant, remote, relay, master and both devices; return the recorder."""
+def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
+                remote_ready=None):
+    """Start recorder, plant, remote, relay, master and both devices; return the recorder.
+
+    ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant,
+    remote, relay), where the system permits it (else each says so once and runs on). The
+    operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
+    start-up does not starve the devices.
+    """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
     recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
-    if composed:
+    timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
+    if composed:  # joint_states is for tools only there: decimated as controller_state is
         graph.start('remote_composed', params_files=[config_file('remote.yaml'),
-                                                     config_file('scara_sim.yaml')])
+                                                     config_file('scara_sim.yaml')],
+                    params={**timed, 'observation_decimation': OBSERVATION_DECIMATION})
     else:
-        graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')])
-        graph.start('remote', params_files=[config_file('remote.yaml')])
-    graph.start('relay', params_files=[config_file('relay.yaml')], nice=BACKGROUND)
-    graph.start('master', params_files=[config_file('master.yaml')], nice=BACKGROUND)
+        graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')], params=timed)
+        graph.start('remote', params_files=[config_file('remote.yaml')], params=timed)
+    if remote_ready is not None:
+        remote_ready()
+    graph.start('relay', params_files=[config_file('relay.yaml')], params=timed)
+    graph.start('master', params_files=[config_file('master.yaml')])
     for side in ('left', 'right'):
-        graph.start('haptic_device', name=f'haptic_{side}', nice=BACKGROUND,
+        graph.start('haptic_device', name=f'haptic_{side}',
                     params_files=[config_file('haptic_device.yaml')], params={'side': side})
     return recorder
 
@@ -83,6 +117,12 @@ class Progress:
             return json.loads(self.summaries[-1][1].data) if self.summaries else {}
         except ValueError:
             return {}
+
+    def wait_remote(self, timeout=30.0):
+        """Wait (at most ``timeout`` s) for the remote's first summary."""
+        deadline = time.monotonic() + timeout
+        while not self.summaries and time.monotonic() < deadline:
+            time.sleep(0.1)
 
     def show(self, elapsed, duration):
         """Print the progress line."""
@@ -118,16 +158,24 @@ def run(args):
     if bag.exists():
         import shutil
         shutil.rmtree(bag)
-    graph = Graph(out / 'logs')
+    env = dict(os.environ)
+    if args.executor:
+        env[EXECUTOR_ENV] = args.executor
+    graph = Graph(out / 'logs', env=env)
     progress = None
     interrupted = False
+    cpu = {}
     started = time.monotonic()
     try:
-        start_graph(graph, out, not args.separate, args.record_joint_states)
         progress = Progress(args.quiet)
+        start_graph(graph, out, args.composed, args.record_joint_states,
+                    args.realtime_priority, remote_ready=progress.wait_remote)
+        started = time.monotonic()  # the operator's motion starts now
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
             progress.show(time.monotonic() - started, args.duration)
+            if 'before' not in cpu and time.monotonic() - started > CPU_FROM:
+                cpu['before'], cpu['t0'] = graph.cpu_times(), time.monotonic()
             dead = graph.dead()
             if dead:
                 names = ', '.join(p.name for p in dead)
@@ -136,6 +184,9 @@ def run(args):
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        stop_wall = time.time()  # hand dropouts are counted up to here (not the stop's)
+        if 'before' in cpu:
+            cpu['after'], cpu['t1'] = graph.cpu_times(), time.monotonic()
         statuses = {}
         for group in STOP_ORDER:
             statuses.update(graph.stop(group))
@@ -149,10 +200,20 @@ def run(args):
     if not (bag / 'metadata.yaml').exists():
         print(f'[ERROR] the recorder left no bag in {bag} (see {out / "logs"})', file=sys.stderr)
         return 1
-    summary = write_report(out, bag, statuses, duration=elapsed)
+    run_info = {'layout': 'composed' if args.composed else 'separate',
+                'executor': env.get(EXECUTOR_ENV, 'events'),
+                'realtime_priority': args.realtime_priority}
+    if 'after' in cpu:
+        shares = cpu_shares(cpu['before'], cpu['after'], cpu['t1'] - cpu['t0'])
+        run_info.update(cpu_cores=shares, cpu_cores_total=round(sum(shares.values()), 3),
+                        cpu_window_s=round(cpu['t1'] - cpu['t0'], 2))
+    summary = write_report(out, bag, statuses, duration=elapsed, run_info=run_info,
+                           until=stop_wall)
     print(f'[teleop_demo] report: {out / "summary.md"}')
-    for key in ('z1_max_after_T', 'eps_bound', 'constraint_violations', 'commands_sent',
-                'control_periods', 'relay_delay_p50', 'e2e_latency_p50'):
+    for key in ('layout', 'z1_max_after_T', 'eps_bound', 'constraint_violations',
+                'commands_sent', 'control_periods', 'deadline_misses', 'hand_dropouts',
+                'relay_delay_p50', 'relay_delay_p99', 'e2e_latency_p50', 'e2e_latency_p99',
+                'cpu_cores_total', 'cpu_cores'):
         print(f'  {key}: {summary.get(key)}')
     failed = {k: v for k, v in statuses.items() if v != 0}
     if failed:

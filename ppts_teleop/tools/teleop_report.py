@@ -52,8 +52,36 @@ def last_summary(topics):
     return json.loads(rows[-1][1].data) if rows else {}
 
 
-def figures(topics, statuses=None, duration=None):
-    """Return the run's figures as a flat dict (SI units); see the keys of summary.json."""
+def last_diagnostic(topics, hardware_id, key, until=None):
+    """Return the last value (str) of ``key`` that ``hardware_id`` put on ``/diagnostics``.
+
+    ``until``: only diagnostics recorded before this time (s, the bag's receive clock). None
+    when absent.
+    """
+    for t, msg in reversed(topics.get('/diagnostics', [])):
+        if until is not None and t > until:
+            continue
+        for status in msg.status:
+            if status.hardware_id == hardware_id:
+                for pair in status.values:
+                    if pair.key == key:
+                        return pair.value
+    return None
+
+
+def _number(text, kind=float):
+    try:
+        return None if text is None else kind(text)
+    except ValueError:
+        return None
+
+
+def figures(topics, statuses=None, duration=None, run_info=None, until=None):
+    """Return the run's figures as a flat dict (SI units); see the keys of summary.json.
+
+    ``run_info``: what the launcher knows (layout, executor, CPU cores per process), merged in.
+    ``until``: when the stop began (s, bag clock); the hands' stop is no dropout.
+    """
     remote = last_summary(topics)
     table = controller_table(topics)
     delays = relay_delays(topics)
@@ -62,11 +90,20 @@ def figures(topics, statuses=None, duration=None):
     out = {key: remote.get(key) for key in (
         'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'e2e_latency_p50',
-        'e2e_latency_p99', 'T')}
+        'e2e_latency_p99', 'T', 'deadline_misses')}
+    out['hand_dropouts'] = _number(last_diagnostic(topics, 'master', 'hand_dropouts', until),
+                                   int)
+    # The relay's own release - arrival (its recent window), beside the recorder's view above.
+    for q in ('p50', 'p99'):
+        out[f'relay_own_delay_{q}'] = _number(
+            last_diagnostic(topics, 'relay', f'delay_{q}_s', until))
     out['relay_delay_p50'] = _percentile(delays, 50)
     out['relay_delay_p99'] = _percentile(delays, 99)
     out['relay_delay_samples'] = int(delays.size)
     out['commands_recorded'] = len(commands)
+    # Zero efforts the remote sends when joint_states went stale (not trigger events).
+    out['zero_commands_recorded'] = sum(1 for _, msg in commands
+                                        if len(msg.data) and not any(msg.data))
     out['trigger_events_recorded'] = len(events)
     if out['commands_sent'] and out['control_periods']:
         out['command_share'] = out['commands_sent'] / out['control_periods']
@@ -79,6 +116,7 @@ def figures(topics, statuses=None, duration=None):
                            for side in ('left', 'right')}
     out['exit_statuses'] = statuses or {}
     out['duration'] = duration
+    out.update(run_info or {})
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in out.items()}
 
@@ -105,15 +143,21 @@ def write_markdown(out, fig):
         ('share of periods with a command', 'command_share'),
         ('relay delay p50 (s)', 'relay_delay_p50'),
         ('relay delay p99 (s)', 'relay_delay_p99'),
+        ("relay delay p99, the relay's own release − arrival (s)", 'relay_own_delay_p99'),
         ('device sample → effort command p50 (s)', 'e2e_latency_p50'),
         ('device sample → effort command p99 (s)', 'e2e_latency_p99'),
+        ('control periods started > half a period late', 'deadline_misses'),
+        ('hand dropouts (hand-timeout events in the master)', 'hand_dropouts'),
+        ('CPU of the whole stack (cores)', 'cpu_cores_total'),
     ]
     lines = ['# Teleoperation run', '',
-             f"Run of {_fmt(fig.get('duration'))} s; settling time T = {_fmt(fig.get('T'))} s. "
+             f"Run of {_fmt(fig.get('duration'))} s, {fig.get('layout', '?')} layout, "
+             f"{fig.get('executor', '?')} executor; settling time T = {_fmt(fig.get('T'))} s. "
              'Guarantees are stated on z1 = e1 + Δkc (Theorem 1 bounds z1, not e1).', '',
              '| figure | value |', '|---|---|']
     lines += [f'| {label} | {_fmt(fig.get(key))} |' for label, key in rows]
-    lines += ['', f"Processes' exit statuses: {fig.get('exit_statuses')}", '',
+    lines += ['', f"CPU cores per process (from /proc over the run): {fig.get('cpu_cores')}",
+              '', f"Processes' exit statuses: {fig.get('exit_statuses')}", '',
               '![paths](paths.png)', '', '![tracking](tracking.png)', '',
               '![triggers](triggers.png)', '']
     (out / 'summary.md').write_text('\n'.join(lines))
@@ -217,11 +261,11 @@ def _end_effector_paths(table):
     return {'desired': desired, 'actual': actual}
 
 
-def write_report(out, bag, statuses=None, duration=None):
+def write_report(out, bag, statuses=None, duration=None, run_info=None, until=None):
     """Write summary.json, summary.md and the plots for the run recorded in ``bag``."""
     out = Path(out)
     topics = read_run(bag)
-    fig = figures(topics, statuses, duration)
+    fig = figures(topics, statuses, duration, run_info, until)
     (out / 'summary.json').write_text(json.dumps(fig, indent=2, sort_keys=True))
     plot(out, topics)
     write_markdown(out, fig)
