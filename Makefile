@@ -31,8 +31,9 @@ setup: $(STAMPS)/venv
 build: $(STAMPS)/build
 
 # The main job: the whole teleoperation graph, recorded, with a report in report/.
+# TRIGGER=periodic|static|dynamic chooses the remote's event trigger (default: remote.yaml's).
 demo: build
-	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --out report
+	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --out report $(if $(TRIGGER),--trigger $(TRIGGER))
 
 test: build
 	$(ROS_ENV) $(PY) -m pytest -q -p no:cacheprovider test

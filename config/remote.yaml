@@ -12,6 +12,8 @@ remote:
     delta_kc: [0.1, 4.6, 0.001]     # same on both joints
     trigger_beta: [0.2, 0.2]        # eq. 10, relative threshold
     trigger_gamma: [0.2, 0.1]       # eq. 10, N m
+    trigger: static                 # periodic | static (eq. 10) | dynamic (Girard 2015, docs/trigger.md)
+    trigger_dynamic: [50.0, 0.0011, 0.0005]  # dynamic: [lambda 1/s, theta s, eta_max N m s]
     feedback_prediction: true       # predict the joint state over its measured age (the DDS hop)
     command_delay: 0.0005           # s, assumed send -> apply time of a command
     feedback_delay_steps: 1         # used only with feedback_prediction false: fixed delay ...

@@ -24,7 +24,7 @@ from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.scara import Scara, WorkspaceMap
-from ppts_teleop.core.trigger import EventTrigger
+from ppts_teleop.core.trigger import make_trigger
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
 
 __all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict']
@@ -137,7 +137,9 @@ class RemoteLoop:
         self.watchdog = Watchdog(WatchdogConfig(p['command_timeout'], p['feedback_timeout']))
         self.controller_config = PracticalConfig.from_dict(controller_dict(p))
         self.controller = PracticalController(self.controller_config, model=self.model)
-        self.trigger = EventTrigger(p['trigger_beta'], p['trigger_gamma'], n=2)
+        lam, theta, eta_max = p.get('trigger_dynamic', (None, None, None))
+        self.trigger = make_trigger(p.get('trigger', 'static'), p['trigger_beta'],
+                                    p['trigger_gamma'], lam, theta, eta_max, n=2, dt=self.dt)
         self.predictor = FeedbackPredictor(self.model, max_step=self.dt,
                                            max_age=p['feedback_max_age'],
                                            command_delay=p['command_delay'])
@@ -291,6 +293,7 @@ class RemoteLoop:
             'skipped_periods': s.skipped_periods,
             'commands_sent': s.commands_sent,
             'zero_commands': s.zero_commands,
+            'trigger': self.p.get('trigger', 'static'),
             'trigger_counts': self.trigger_totals.tolist(),
             'trigger_min_inter_event': trig['min_inter_event'],
             'trigger_median_inter_event': trig['median_inter_event'],

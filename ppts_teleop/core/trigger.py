@@ -1,93 +1,29 @@
-"""Relative-threshold event trigger of eqs. (9)-(10) with zero-order hold.
+"""The trigger choice of the remote: ``periodic``, ``static`` (eq. 10) or ``dynamic`` (Girard).
 
-Per channel j the held command u_j is replaced by tau_j(t) when
-|tau_j(t) - u_j(t)| >= beta_j |u_j(t)| + gamma_j (eq. 10); between events u_j is held (eq. 9), so
-|tau_j - u_j| < beta_j |u_j| + gamma_j at every evaluated instant (eq. 11).
+``periodic`` sends every sample (eq. 10 with beta = gamma = 0: |tau - u| >= 0 always holds);
+``static`` is the paper's relative threshold (:class:`EventTrigger`, eqs. 9-11); ``dynamic`` adds
+Girard's internal variable (:class:`DynamicEventTrigger`), which keeps eq. (11) with
+gamma' = gamma + eta_max/theta. docs/trigger.md gives the argument and the measurements.
 """
-
-import numpy as np
-
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.trigger_dynamic import DynamicEventTrigger
+from ppts_teleop.core.trigger_static import EventTrigger
 
-__all__ = ['EventTrigger']
+__all__ = ['EventTrigger', 'DynamicEventTrigger', 'TRIGGER_KINDS', 'make_trigger']
+
+TRIGGER_KINDS = ('periodic', 'static', 'dynamic')
 
 
-class EventTrigger:
-    """Event trigger on the control channels; beta (dimensionless) and gamma (N m) per channel.
+def make_trigger(kind, beta, gamma, lam=None, theta=None, eta_max=None, n=None, dt=None):
+    """Build the trigger ``kind`` (one of TRIGGER_KINDS).
 
-    ``update(t, tau)`` is called once per controller sample and returns (u, fired).  The first
-    call always fires on every channel.  Scalar beta/gamma broadcast to every channel; with
-    scalars and no ``n`` the channel count is taken from the first ``update``.
+    beta, gamma (N m) of eq. 10; lam (1/s), theta (s), eta_max (N m s) of the dynamic rule
+    (used by ``dynamic`` only); dt (s) the nominal sample period; n the channel count.
     """
-
-    def __init__(self, beta, gamma, n=None):
-        beta = np.atleast_1d(np.asarray(beta, dtype=float))
-        gamma = np.atleast_1d(np.asarray(gamma, dtype=float))
-        if np.any(beta < 0) or np.any(gamma < 0) or not (
-                np.all(np.isfinite(beta)) and np.all(np.isfinite(gamma))):
-            raise ConfigError('trigger beta and gamma must be finite and >= 0')
-        self._beta0, self._gamma0 = beta, gamma
-        if n is None and max(beta.size, gamma.size) > 1:
-            n = max(beta.size, gamma.size)
-        self._size(n if n is not None else 1)
-        self._sized = n is not None
-        self.reset()
-
-    def _size(self, n):
-        self.n = int(n)
-        try:
-            self.beta = np.broadcast_to(self._beta0, (self.n,)).copy()
-            self.gamma = np.broadcast_to(self._gamma0, (self.n,)).copy()
-        except ValueError:
-            raise ConfigError(f'beta/gamma do not fit {self.n} channels') from None
-
-    def reset(self):
-        """Forget the held command and the event history."""
-        self.u = np.zeros(self.n)
-        self._started = False
-        self.counts = np.zeros(self.n, dtype=int)
-        self.event_times = [[] for _ in range(self.n)]
-        self.samples = 0
-        self.any_events = 0
-
-    def update(self, t, tau):
-        """Offer tau (N m) at time t (s); return (u held, fired bool array)."""
-        tau = np.asarray(tau, dtype=float)
-        if not self._sized:
-            self._size(tau.size)
-            self._sized = True
-            self.reset()
-        self.samples += 1
-        if not self._started:
-            fired = np.ones(self.n, dtype=bool)
-            self._started = True
-        else:
-            u = self.u
-            fired = np.abs(tau - u) >= self.beta * np.abs(u) + self.gamma  # eq. (10)
-        if fired.any():
-            self.any_events += 1
-            u = self.u.copy()
-            u[fired] = tau[fired]  # eq. (9): u_j = tau_j(t_k)
-            self.u = u
-            self.counts += fired
-            for j in np.flatnonzero(fired):
-                self.event_times[j].append(float(t))
-        return self.u, fired
-
-    def stats(self):
-        """Return counts per channel, samples, event share, inter-event times (s)."""
-        out = {'counts': self.counts.tolist(), 'samples': self.samples,
-               'any_events': self.any_events,
-               'event_share': self.any_events / self.samples if self.samples else 0.0}
-        mins, meds = [], []
-        for times in self.event_times:
-            if len(times) > 1:
-                d = np.diff(times)
-                mins.append(float(d.min()))
-                meds.append(float(np.median(d)))
-            else:
-                mins.append(float('nan'))
-                meds.append(float('nan'))
-        out['min_inter_event'] = mins
-        out['median_inter_event'] = meds
-        return out
+    if kind == 'periodic':
+        return EventTrigger(0.0, 0.0, n=n)
+    if kind == 'static':
+        return EventTrigger(beta, gamma, n=n)
+    if kind == 'dynamic':
+        return DynamicEventTrigger(beta, gamma, lam, theta, eta_max, n=n, dt=dt)
+    raise ConfigError(f'trigger must be one of {TRIGGER_KINDS}, got {kind!r}')

@@ -64,6 +64,11 @@ PARAMS = [
           check=finite_list(2, 'trigger_beta')),
     Param('trigger_gamma', [0.2, 0.1], 'absolute threshold gamma_j of eq. 10 (N m)',
           check=finite_list(2, 'trigger_gamma', positive=True)),
+    Param('trigger', 'static', 'event trigger: periodic (every period), static (eq. 10) or '
+          'dynamic (Girard 2015, docs/trigger.md)', choices=('periodic', 'static', 'dynamic')),
+    Param('trigger_dynamic', [50.0, 0.0011, 0.0005], 'dynamic trigger [lambda (1/s), theta (s), '
+          'eta_max (N m s)]: between events |tau - u| < beta|u| + gamma + eta_max/theta',
+          check=finite_list(3, 'trigger_dynamic', positive=True)),
     Param('feedback_prediction', True, 'predict the joint state from its stamp to the control '
           'time over the measured age with the commands sent (else the controller assumes '
           'feedback_delay_steps)'),

@@ -24,7 +24,7 @@ from ppts_teleop.core.comparison import (ComparisonConfig, ComparisonController,
 from ppts_teleop.core.controller_paper import PaperConfig, PaperController
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.simulator import simulate
-from ppts_teleop.core.trigger import EventTrigger
+from ppts_teleop.core.trigger import EventTrigger, make_trigger
 from ppts_teleop.tools.launcher import strip_ros_args
 
 T_VALUES = (0.6, 1.0, 1.5)
@@ -40,6 +40,14 @@ PRACTICAL_TRIGGER = (0.05, 5.0)
 # Fig. 3's constraint closes at 4.7 1/s from |z1(0)| = 1.98 rad: with the URDF's 2000 N m the
 # robot cannot follow it (the full run records that case too); 5000 N m is enough.
 FIG3_TORQUE_LIMIT = 5000.0
+# Mode 'dynamic' (docs/trigger.md): Girard's dynamic trigger, every channel refreshed at an event,
+# on the practical controller with the loop gains an event-triggered hold allows: a hold of h
+# periods contracts only for gain x h < 2, so budget2 = 0.3 permits holds of up to ~6 periods.
+DYNAMIC_TRIGGER = {'kind': 'dynamic', 'beta': 0.1, 'gamma': 10.0, 'lam': 50.0, 'theta': 0.0011,
+                   'eta_max': 0.05}
+DYNAMIC_BUDGETS = (0.1, 0.3)
+# CDR size (bytes) of the Float64MultiArray the remote sends (2 doubles, no layout): 36.
+COMMAND_BYTES = 36
 PAPER_ALPHA = 0.25   # 1/s, Section IV.A
 PAPER_B = 1e-4
 
@@ -66,20 +74,22 @@ def parse_args(argv):
 
 # ----------------------------------------------------------------------------- controllers
 
-def practical_controller(T, constraint, model, torque_limit=None):
+def practical_controller(T, constraint, model, torque_limit=None, budgets=None):
     """Build the practical controller (default config) for settling time T and a constraint.
 
     The default config refuses T below its ``min_settling_time`` (about 1.45 s on this robot
     from |z1(0)| <= kc(0)); Table I asks for 0.6 and 1.0 s, so the check is switched off here and
     the admissible time is reported. The torque limit is PracticalConfig.planar_paper's 3000 N m
-    (the paper gives none) unless ``torque_limit`` (N m) overrides it.
-    Returns (controller, eps bound on |z1|).
+    (the paper gives none) unless ``torque_limit`` (N m) overrides it; ``budgets`` = (budget1,
+    budget2) overrides the loop gains. Returns (controller, eps bound on |z1|).
     """
     from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
     spec = {'T': T, 'kc': constraint['kc'], 'delta_kc': constraint['delta_kc'],
             'check_settling_time': False}
     if torque_limit is not None:
         spec['torque_limit'] = (torque_limit,)
+    if budgets is not None:
+        spec['budget1'], spec['budget2'] = budgets
     cfg = PracticalConfig.planar_paper(**spec)
     return PracticalController(cfg, model=model), float(cfg.eps)
 
@@ -120,23 +130,27 @@ class Run:
 
 def run_case(mode, T, t_end, seed, model, constraint=PAPER_CONSTRAINT, x1_0=pr.X1_0,
              x2_0=pr.X2_0, trigger=(BETA, GAMMA), dt_control=DT_CONTROL, dt_plant=DT_PLANT,
-             torque_limit=None):
+             torque_limit=None, budgets=None):
     """Simulate ``mode`` ('paper', 'practical' or 'comparison') from (x1_0, x2_0) to t_end (s).
 
-    trigger: (beta, gamma N m) of the event trigger, or None for an update every sample;
-    torque_limit (N m): that of the practical controller (None: planar_paper's 3000 N m).
+    trigger: (beta, gamma N m) of the event trigger, a dict of :func:`make_trigger` arguments
+    (with ``kind``), or None for an update every sample; torque_limit (N m): that of the
+    practical controller (None: planar_paper's 3000 N m); budgets: its (budget1, budget2).
     """
     bias = _bias(constraint)
     if mode == 'paper':
         ctl, eps = paper_controller(T, constraint)
         ctl.record_terms = True
     elif mode == 'practical':
-        ctl, eps = practical_controller(T, constraint, model, torque_limit)
+        ctl, eps = practical_controller(T, constraint, model, torque_limit, budgets)
     else:
         ctl, eps = ComparisonController(model=model), float('nan')
     plant = Plant(model, dt_plant, disturbance=pr.PaperDisturbance(seed=seed))
     plant.reset(x1_0, x2_0)
-    trig = EventTrigger([trigger[0]] * 2, [trigger[1]] * 2) if trigger else None
+    if isinstance(trigger, dict):
+        trig = make_trigger(n=2, dt=dt_control, **trigger)
+    else:
+        trig = EventTrigger([trigger[0]] * 2, [trigger[1]] * 2) if trigger else None
     trace = []
 
     def on_step(k, t, st, u):
@@ -155,6 +169,7 @@ def run_case(mode, T, t_end, seed, model, constraint=PAPER_CONSTRAINT, x1_0=pr.X
                    constraint=bias, on_step=on_step)
     run = Run(mode, T, res, ctl, trig, eps, time.monotonic() - started, trace, bias)
     run.trigger = trigger
+    run.budgets = budgets
     return run
 
 
@@ -187,9 +202,11 @@ def case_metrics(run, after):
         'delta_kc_norm_T1': float(np.linalg.norm(run.constraint.delta_kc(T + after))),
         'kc_T': float(run.constraint.kc(T)),
         'after_T_s': after,
-        'trigger': list(run.trigger) if run.trigger else None,
+        'trigger': (dict(run.trigger) if isinstance(run.trigger, dict) else
+                    list(run.trigger) if run.trigger else None),
         'wall_s': round(run.wall, 3),
     }
+    out.update(link_metrics(run))
     rho = res.rho[np.isfinite(res.rho)]
     out['rho_range'] = [float(rho.min()), float(rho.max())] if rho.size else None
     if hasattr(run.ctl, 'min_settling_time'):
@@ -202,6 +219,76 @@ def case_metrics(run, after):
     if failure:
         out['failure'] = {'t': failure[0], 'reason': failure[1]}
     return out
+
+
+def link_metrics(run):
+    """Return what the link carries: command share, inter-event times, bytes/s; and the margin.
+
+    A command message (all channels) is sent on every period on which some channel fired;
+    bytes are the CDR payload of ``effort_controller/commands`` (COMMAND_BYTES each).
+    """
+    res = run.res
+    sent = res.fired.any(axis=1) if len(res.fired) else np.zeros(0, dtype=bool)
+    times = res.t[sent]
+    gaps = np.diff(times)
+    span = len(res.t) * res.dt_control
+    return {
+        'command_share': float(sent.mean()) if sent.size else 0.0,
+        'commands': int(sent.sum()),
+        'inter_event_min': float(gaps.min()) if gaps.size else None,
+        'inter_event_median': float(np.median(gaps)) if gaps.size else None,
+        'command_bytes_per_s': float(sent.sum() * COMMAND_BYTES / span) if span else None,
+        'constraint_margin_min': float(res.min_margin),
+        'e1_max_after_T': (float(np.nanmax(np.linalg.norm(res.e1[res.index(run.T):], axis=1)))
+                           if res.diverged_at is None else None),
+        'budgets': list(run.budgets) if getattr(run, 'budgets', None) else None,
+    }
+
+
+def trigger_comparison(T_values, after, seed, model):
+    """Periodic, static (paper's and practical's) and dynamic triggers side by side, per T.
+
+    Two gain settings of the practical controller: its default budgets and DYNAMIC_BUDGETS.
+    """
+    periodic = {'kind': 'periodic', 'beta': 0.0, 'gamma': 0.0}
+    cases = [('periodic', periodic, None), ('static paper', (BETA, GAMMA), None),
+             ('static practical', PRACTICAL_TRIGGER, None), ('dynamic', DYNAMIC_TRIGGER, None),
+             ('periodic', periodic, DYNAMIC_BUDGETS),
+             ('static paper', (BETA, GAMMA), DYNAMIC_BUDGETS),
+             ('static', (DYNAMIC_TRIGGER['beta'], DYNAMIC_TRIGGER['gamma']), DYNAMIC_BUDGETS),
+             ('dynamic, eta_max = 0', dict(DYNAMIC_TRIGGER, eta_max=0.0), DYNAMIC_BUDGETS),
+             ('dynamic', DYNAMIC_TRIGGER, DYNAMIC_BUDGETS)]
+    out = {}
+    for T in T_values:
+        rows = {}
+        for name, trigger, budgets in cases:
+            run = run_case('practical', T, T + after, seed, model, trigger=trigger,
+                           budgets=budgets)
+            label = f'{name}, budgets {list(budgets) if budgets else "default"}'
+            m = case_metrics(run, after)
+            rows[label] = {k: m[k] for k in (
+                'command_share', 'commands', 'inter_event_min', 'inter_event_median',
+                'command_bytes_per_s', 'z1_max_after_T', 'eps_bound', 'e1_T', 'e1_max_after_T',
+                'constraint_margin_min', 'constraint_violations', 'trigger', 'budgets')}
+        out[f'{T:.1f}'] = rows
+    return out
+
+
+def trigger_markdown(comparison):
+    """Return the trigger comparison as a markdown table."""
+    lines = ['| T (s) | trigger, gains | command share | inter-event min / median (ms) | '
+             'bytes/s | max ‖z1‖ after T (ε) | ‖e1(T)‖ | min margin (rad) | violations |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for key, rows in comparison.items():
+        for label, m in rows.items():
+            mn, md = (None if v is None else v * 1e3
+                      for v in (m['inter_event_min'], m['inter_event_median']))
+            lines.append(f'| {key} | {label} | {_fmt(m["command_share"])} | {_fmt(mn)} / '
+                         f'{_fmt(md)} | {_fmt(m["command_bytes_per_s"])} | '
+                         f'{_fmt(m["z1_max_after_T"])} ({_fmt(m["eps_bound"])}) | '
+                         f'{_fmt(m["e1_T"])} | {_fmt(m["constraint_margin_min"])} | '
+                         f'{m["constraint_violations"]} |')
+    return '\n'.join(lines) + '\n'
 
 
 def _jsonable(x):
@@ -475,6 +562,28 @@ def summary_markdown(table, fig3, extra, after, wall, quick, mech=None):
     return '\n'.join(lines) + '\n'
 
 
+def triggers_section(dynamic, comparison):
+    """Summary section of mode ``dynamic`` and the trigger comparison (markdown text)."""
+    d = DYNAMIC_TRIGGER
+    lines = ['', '## Mode `dynamic` (docs/trigger.md)', '',
+             f"Girard's dynamic trigger (beta = {d['beta']}, gamma = {d['gamma']} N m, lambda = "
+             f"{d['lam']:g} 1/s, theta = {d['theta']:g} s, eta_max = {d['eta_max']:g} N m s: "
+             f"between events |tau - u| < beta|u| + {d['gamma'] + d['eta_max'] / d['theta']:.3g}"
+             f' N m), every channel refreshed at an event, practical controller with budgets '
+             f'{list(DYNAMIC_BUDGETS)}.', '']
+    for key, m in dynamic.items():
+        lines.append(f'- T = {key} s: command share {_fmt(m["command_share"])}, inter-event '
+                     f'min / median {_fmt(m["inter_event_min"])} / '
+                     f'{_fmt(m["inter_event_median"])} s, {_fmt(m["command_bytes_per_s"])} '
+                     f'bytes/s, max ‖z1‖ after T = {_fmt(m["z1_max_after_T"])} (eps = '
+                     f'{_fmt(m["eps_bound"])}), ‖e1(T)‖ = {_fmt(m["e1_T"])}, min margin '
+                     f'{_fmt(m["constraint_margin_min"])} rad, violations '
+                     f'{m["constraint_violations"]}.')
+    if comparison:
+        lines += ['', '## Triggers side by side', '', trigger_markdown(comparison)]
+    return '\n'.join(lines) + '\n'
+
+
 # ----------------------------------------------------------------------------- main
 
 def _say(msg):
@@ -498,6 +607,15 @@ def produce(out, quick=False, seed=0, plots=True, log=_say):
             runs[mode].append(run)
             table[mode][f'{T:.1f}'] = case_metrics(run, after)
             log(f'{mode} T={T}: diverged_at={run.res.diverged_at} wall={run.wall:.1f}s')
+    table['dynamic'] = {}
+    for T in T_VALUES:
+        run = run_case('practical', T, T + after, seed, model, trigger=DYNAMIC_TRIGGER,
+                       budgets=DYNAMIC_BUDGETS)
+        run.name = 'dynamic'
+        runs.setdefault('dynamic', []).append(run)
+        table['dynamic'][f'{T:.1f}'] = case_metrics(run, after)
+    comparison = trigger_comparison(T_VALUES, after, seed, model) if not quick else {}
+    log(f'trigger runs done ({time.monotonic() - started:.1f}s)')
     extra = {}
     if not quick:
         for T in T_VALUES:
@@ -526,10 +644,14 @@ def produce(out, quick=False, seed=0, plots=True, log=_say):
         fig3_runs.append((comp10, 'C2--'))
     log(f'fig3 runs done ({time.monotonic() - started:.1f}s)')
     payload = {'paper': table['paper'], 'practical': table['practical'],
+               'dynamic': table['dynamic'], 'trigger_comparison': comparison,
                'practical_paper_trigger': extra, 'published': PAPER_TABLE, 'fig3': fig3,
                'settings': {'dt_plant': DT_PLANT, 'dt_control': DT_CONTROL,
                             'trigger_paper': [BETA, GAMMA],
                             'trigger_practical': list(PRACTICAL_TRIGGER),
+                            'trigger_dynamic': DYNAMIC_TRIGGER,
+                            'budgets_dynamic': list(DYNAMIC_BUDGETS),
+                            'command_bytes': COMMAND_BYTES,
                             'seed': seed, 'quick': quick, 'after_T_s': after}}
     (out / 'table1.json').write_text(json.dumps(_jsonable(payload), indent=1) + '\n')
     (out / 'table1.md').write_text(table_markdown(table, after))
@@ -545,7 +667,9 @@ def produce(out, quick=False, seed=0, plots=True, log=_say):
     mech = runs['paper'][0].trace if len(runs['paper'][0].trace) > 1 else None
     (out / 'summary.md').write_text(summary_markdown(_jsonable(table), _jsonable(fig3),
                                                      _jsonable(extra), after, wall, quick,
-                                                     mech))
+                                                     mech)
+                                    + triggers_section(_jsonable(table['dynamic']),
+                                                       _jsonable(comparison)))
     log(f'wrote {out} in {wall:.1f} s')
     return payload
 

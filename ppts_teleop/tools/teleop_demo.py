@@ -39,23 +39,27 @@ def parse_args(argv):
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--trigger', choices=('periodic', 'static', 'dynamic'), default=None,
+                        help='the event trigger of the remote (default: that of remote.yaml)')
     args = parser.parse_args(strip_ros_args(argv))
     if not args.duration > 0:
         parser.error('--duration must be > 0')
     return args
 
 
-def start_graph(graph, out, composed, record_joint_states):
+def start_graph(graph, out, composed, record_joint_states, trigger=None):
     """Start recorder, plant, remote, relay, master and both devices; return the recorder."""
+    remote_params = {'trigger': trigger} if trigger else None
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
     recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
     if composed:
         graph.start('remote_composed', params_files=[config_file('remote.yaml'),
-                                                     config_file('scara_sim.yaml')])
+                                                     config_file('scara_sim.yaml')],
+                    params=remote_params)
     else:
         graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')])
-        graph.start('remote', params_files=[config_file('remote.yaml')])
+        graph.start('remote', params_files=[config_file('remote.yaml')], params=remote_params)
     graph.start('relay', params_files=[config_file('relay.yaml')], nice=BACKGROUND)
     graph.start('master', params_files=[config_file('master.yaml')], nice=BACKGROUND)
     for side in ('left', 'right'):
@@ -123,7 +127,7 @@ def run(args):
     interrupted = False
     started = time.monotonic()
     try:
-        start_graph(graph, out, not args.separate, args.record_joint_states)
+        start_graph(graph, out, not args.separate, args.record_joint_states, args.trigger)
         progress = Progress(args.quiet)
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)

@@ -70,6 +70,7 @@ def figures(topics, statuses=None, duration=None):
     out['trigger_events_recorded'] = len(events)
     if out['commands_sent'] and out['control_periods']:
         out['command_share'] = out['commands_sent'] / out['control_periods']
+    out.update(command_link(commands, events, remote))
     if table and 'lower0' in table:
         margins = [np.minimum(table[f'upper{j}'] - table[f'e1{j}'],
                               table[f'e1{j}'] - table[f'lower{j}'])
@@ -81,6 +82,30 @@ def figures(topics, statuses=None, duration=None):
     out['duration'] = duration
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in out.items()}
+
+
+def command_link(commands, events, remote):
+    """Bytes/s on ``effort_controller/commands`` and the inter-event times of its messages.
+
+    Bytes are the CDR payloads of the recorded commands over their receive-time span; the
+    inter-event times (s) are those of ``remote/trigger_events`` (remote time, one per command).
+    """
+    from ppts_teleop.core.bag_io import jazzy_typestore
+
+    out = {'command_bytes_per_s': None, 'command_inter_event_min': None,
+           'command_inter_event_median': None, 'trigger': remote.get('trigger')}
+    times = np.array([t for t, _ in commands])
+    if times.size > 1 and times[-1] > times[0]:
+        store = jazzy_typestore()
+        size = sum(len(store.serialize_cdr(msg, 'std_msgs/msg/Float64MultiArray'))
+                   for _, msg in commands)
+        out['command_bytes_per_s'] = float(size / (times[-1] - times[0]))
+    t_ev = np.array([msg.data[0] for _, msg in events if len(msg.data)])
+    if t_ev.size > 1:
+        gaps = np.diff(t_ev)
+        out['command_inter_event_min'] = float(gaps.min())
+        out['command_inter_event_median'] = float(np.median(gaps))
+    return out
 
 
 def _fmt(value):
@@ -103,6 +128,10 @@ def write_markdown(out, fig):
         ('effort commands sent', 'commands_sent'),
         ('control periods (periodic would send one each)', 'control_periods'),
         ('share of periods with a command', 'command_share'),
+        ('event trigger', 'trigger'),
+        ('command inter-event time min (s)', 'command_inter_event_min'),
+        ('command inter-event time median (s)', 'command_inter_event_median'),
+        ('bytes per second on effort_controller/commands', 'command_bytes_per_s'),
         ('relay delay p50 (s)', 'relay_delay_p50'),
         ('relay delay p99 (s)', 'relay_delay_p99'),
         ('device sample → effort command p50 (s)', 'e2e_latency_p50'),
