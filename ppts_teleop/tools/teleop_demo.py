@@ -41,15 +41,18 @@ def parse_args(argv):
     parser.add_argument('--quiet', action='store_true', help='no progress line')
     parser.add_argument('--trigger', choices=('periodic', 'static', 'dynamic'), default=None,
                         help='the event trigger of the remote (default: that of remote.yaml)')
+    parser.add_argument('--remote-param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='override a parameter of the remote (repeatable)')
     args = parser.parse_args(strip_ros_args(argv))
     if not args.duration > 0:
         parser.error('--duration must be > 0')
+    if any(':=' not in item for item in args.remote_param):
+        parser.error('--remote-param takes NAME:=VALUE')
     return args
 
 
-def start_graph(graph, out, composed, record_joint_states, trigger=None):
+def start_graph(graph, out, composed, record_joint_states, remote_params=None):
     """Start recorder, plant, remote, relay, master and both devices; return the recorder."""
-    remote_params = {'trigger': trigger} if trigger else None
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
     recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
@@ -127,7 +130,10 @@ def run(args):
     interrupted = False
     started = time.monotonic()
     try:
-        start_graph(graph, out, not args.separate, args.record_joint_states, args.trigger)
+        remote_params = dict(item.split(':=', 1) for item in args.remote_param)
+        if args.trigger:
+            remote_params['trigger'] = args.trigger
+        start_graph(graph, out, not args.separate, args.record_joint_states, remote_params)
         progress = Progress(args.quiet)
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
