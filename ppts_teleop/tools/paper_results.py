@@ -386,8 +386,10 @@ def plot_fig2(run, path):
     a.set_yticks([1, 2])
     a.set_yticklabels(['joint 1', 'joint 2'])
     a.axvline(run.T, color='k', lw=0.6, ls=':')
-    beta, gamma = run.trigger
-    a.set_title(f'mode {run.name}: trigger instants (beta = {beta}, gamma = {gamma} N m), '
+    trig = run.trigger
+    beta, gamma = (trig['beta'], trig['gamma']) if isinstance(trig, dict) else trig
+    kind = f"{trig['kind']} " if isinstance(trig, dict) else ''
+    a.set_title(f'mode {run.name}: {kind}trigger instants (beta = {beta}, gamma = {gamma} N m), '
                 f'T = {run.T} s, {run.res.events_share():.0%} of the samples carry an update')
     a.set_xlabel('t (s)')
     b.set_yscale('log')
@@ -661,6 +663,7 @@ def produce(out, quick=False, seed=0, plots=True, log=_say):
         plot_fig1(runs['paper'], out / 'fig1_paper.png',
                   'Fig. 1 style, mode paper (printed law): until divergence')
         plot_fig2(runs['practical'][0], out / 'fig2_trigger.png')
+        plot_fig2(runs['dynamic'][0], out / 'fig2_trigger_dynamic.png')
         plot_fig3(prac3, fig3_runs, out / 'fig3_comparison.png')
         plot_paper_divergence(runs['paper'], out / 'paper_divergence.png')
     wall = time.monotonic() - started
