@@ -4,8 +4,10 @@ Runs the 2-DoF planar robot (eq. 42, plant RK4 at 1e-4 s, controller at 1 kHz, t
 disturbance) for mode ``paper`` (the printed law, paper trigger beta = 0.4, gamma = 50 N m) and
 mode ``practical`` (the sampled controller with its default configuration and the paper's
 constraint, trigger beta = 0.05, gamma = 5 N m; the paper's trigger is recorded too), T = 0.6,
-1.0 and 1.5 s, plus the Fig. 3 comparison against the finite-time prescribed-performance law,
-and writes ``table1.json``, ``table1.md``, ``summary.md`` and PNG figures into DIR.  ROS
+1.0 and 1.5 s, mode ``dynamic`` (the practical controller at budgets 0.1/0.3 with Girard's
+dynamic trigger, docs/trigger.md) and the triggers side by side (``trigger_comparison``), plus
+the Fig. 3 comparison against the finite-time prescribed-performance law, and writes
+``table1.json``, ``table1.md``, ``summary.md`` and PNG figures into DIR.  ROS
 arguments (from ``--ros-args`` on) are ignored; Ctrl-C exits 0.  ``--quick`` (for tests) stops
 0.2 s after T and skips the extra runs.
 """
