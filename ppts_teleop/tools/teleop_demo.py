@@ -62,20 +62,26 @@ def parse_args(argv):
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--trigger', choices=('periodic', 'static', 'dynamic'), default=None,
+                        help='the event trigger of the remote (default: that of remote.yaml)')
+    parser.add_argument('--remote-param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='override a parameter of the remote (repeatable)')
     args = parser.parse_args(strip_ros_args(argv))
     if not args.duration > 0:
         parser.error('--duration must be > 0')
+    if any(':=' not in item for item in args.remote_param):
+        parser.error('--remote-param takes NAME:=VALUE')
     return args
 
 
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
-                remote_ready=None):
+                remote_ready=None, remote_params=None):
     """Start recorder, plant, remote, relay, master and both devices; return the recorder.
 
     ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant,
     remote, relay), where the system permits it (else each says so once and runs on). The
     operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
-    start-up does not starve the devices.
+    start-up does not starve the devices. ``remote_params`` override the remote's parameters.
     """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
     recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
@@ -84,10 +90,12 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
     if composed:  # joint_states is for tools only there: decimated as controller_state is
         graph.start('remote_composed', params_files=[config_file('remote.yaml'),
                                                      config_file('scara_sim.yaml')],
-                    params={**timed, 'observation_decimation': OBSERVATION_DECIMATION})
+                    params={**timed, 'observation_decimation': OBSERVATION_DECIMATION,
+                            **(remote_params or {})})
     else:
         graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')], params=timed)
-        graph.start('remote', params_files=[config_file('remote.yaml')], params=timed)
+        graph.start('remote', params_files=[config_file('remote.yaml')],
+                    params={**timed, **(remote_params or {})})
     if remote_ready is not None:
         remote_ready()
     graph.start('relay', params_files=[config_file('relay.yaml')], params=timed)
@@ -167,9 +175,13 @@ def run(args):
     cpu = {}
     started = time.monotonic()
     try:
+        remote_params = dict(item.split(':=', 1) for item in args.remote_param)
+        if args.trigger:
+            remote_params['trigger'] = args.trigger
         progress = Progress(args.quiet)
         start_graph(graph, out, args.composed, args.record_joint_states,
-                    args.realtime_priority, remote_ready=progress.wait_remote)
+                    args.realtime_priority, remote_ready=progress.wait_remote,
+                    remote_params=remote_params)
         started = time.monotonic()  # the operator's motion starts now
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
