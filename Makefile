@@ -40,6 +40,12 @@ test: build
 test-fast: build
 	$(ROS_ENV) $(PY) -m pytest -q -p no:cacheprovider -m "not slow" test
 
+# The static checks alone (they also run in `make test`): ROS's style defaults, then the types.
+lint:
+	$(VENV)/bin/ament_flake8 . --exclude build install log
+	$(VENV)/bin/ament_pep257 . --exclude build install log
+	$(PY) -m mypy
+
 paper-results: build
 	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/paper_results --out out/paper_results
 

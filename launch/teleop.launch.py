@@ -1,4 +1,5 @@
-"""ROS 2 launch file of the teleoperation graph (for machines that have ros2launch).
+"""
+ROS 2 launch file of the teleoperation graph (for machines that have ros2launch).
 
 Starts what ``teleop_demo`` starts, from the installed params files:
 ``ros2 launch ppts_teleop teleop.launch.py [composed:=true]``.

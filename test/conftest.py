@@ -1,13 +1,13 @@
 """Shared fixtures: isolated DDS per test run, paths of the installed package."""
 import os
-import sys
 from pathlib import Path
+import sys
 
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import harness  # noqa: E402
+import harness  # noqa: E402, I100
 
 # Every ROS participant this test process or its children create stays on this machine, on a
 # domain that no other concurrent run holds.
@@ -19,13 +19,14 @@ os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 
 def pytest_configure(config):
     """Register markers."""
+    config.addinivalue_line('markers', 'linter: static checks (style, types, dependencies)')
     config.addinivalue_line('markers', 'slow: long integration test (full node graph, bags)')
     config.addinivalue_line('markers', 'ros: starts ROS processes or participants')
 
 
 @pytest.fixture(scope='session')
 def ros_domain():
-    """The ROS_DOMAIN_ID this test run owns."""
+    """Return the ROS_DOMAIN_ID this test run owns."""
     return _DOMAIN.domain_id
 
 

@@ -57,12 +57,13 @@ def share_dir():
 
 
 def config(name):
-    """Path of an installed params file, e.g. ``config('remote.yaml')``."""
+    """Return the path of the installed params file ``name`` (e.g. 'remote.yaml')."""
     return share_dir() / 'config' / name
 
 
 class NodeProcess:
-    """One executable started as ``ros2 run ppts_teleop <exe> [args] --ros-args ...``.
+    """
+    One executable started as ``ros2 run ppts_teleop <exe> [args] --ros-args ...``.
 
     ``nice`` > 0 lowers its CPU priority (background processes yield to a control loop).
 
@@ -99,7 +100,7 @@ class NodeProcess:
         return self.log_path.read_text(errors='replace')
 
     def alive(self):
-        """True while the process runs."""
+        """Tell whether the process still runs."""
         return self.proc.poll() is None
 
     def wait_output(self, text, timeout=20.0):
@@ -146,7 +147,8 @@ def wait_for(predicate, timeout, interval=0.05):
 
 
 def make_test_bag(folder, seconds=5.0, rate=10.0, storage='mcap'):
-    """Write a small rosbag2 bag of std_msgs/String on ``/chatter`` (for tests that need any bag).
+    """
+    Write a small rosbag2 bag of std_msgs/String on ``/chatter`` (for tests that need any bag).
 
     Returns the bag folder. Timestamps start at 1e9 ns and are ``1/rate`` apart.
     """

@@ -5,7 +5,9 @@ from pathlib import Path
 import time
 
 import harness
+
 import pytest
+
 from ros_probe import Probe
 
 REPO = Path(__file__).resolve().parents[1]

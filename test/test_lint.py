@@ -1,24 +1,29 @@
-"""Style checks over the package, as ament_flake8 and ament_pep257 run them."""
+"""Style checks over the package, run as a ROS package's test_flake8.py and test_pep257.py do."""
 from pathlib import Path
-import subprocess
-import sys
+
+from ament_flake8.main import main_with_errors
+from ament_pep257.main import main
+import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-TARGETS = ['ppts_teleop', 'setup.py', 'test', 'launch']
+# The whole source tree ('.'), as ament's defaults check it, less colcon's output folders.
+ARGV = ['.', '--exclude', 'build', 'install', 'log']
 
 
-def _run(module, *args):
-    return subprocess.run([sys.executable, '-m', module, *args], cwd=REPO,
-                          capture_output=True, text=True, timeout=300)
+@pytest.mark.flake8
+@pytest.mark.linter
+def test_flake8(monkeypatch):
+    """Report no finding of ament_flake8 with its ROS default configuration."""
+    monkeypatch.chdir(REPO)
+    rc, errors = main_with_errors(argv=ARGV)
+    assert rc == 0, \
+        'Found %d code style errors / warnings:\n' % len(errors) + '\n'.join(errors)
 
 
-def test_flake8():
-    """flake8 (config in setup.cfg) reports nothing."""
-    result = _run('flake8', *TARGETS)
-    assert result.returncode == 0, result.stdout + result.stderr
-
-
-def test_pep257():
-    """pydocstyle (pep257 convention, config in setup.cfg) reports nothing for the package."""
-    result = _run('pydocstyle', 'ppts_teleop')
-    assert result.returncode == 0, result.stdout + result.stderr
+@pytest.mark.linter
+@pytest.mark.pep257
+def test_pep257(monkeypatch):
+    """Report no finding of ament_pep257 with its ROS default ('ament') convention."""
+    monkeypatch.chdir(REPO)
+    rc = main(argv=ARGV)
+    assert rc == 0, 'Found code style errors / warnings'

@@ -1,4 +1,5 @@
-"""Comparison controller of Fig. 3: finite-time backstepping with a finite-time performance funnel.
+"""
+Comparison controller of Fig. 3: finite-time backstepping with a finite-time performance funnel.
 
 The paper compares against "finite-time control method with prescribed performance [6]" with
 K1 = K2 = 2, alpha1 = alpha2 = 5, gamma1 = 4, gamma2 = 5/7, mu = 0.001, rho = 9/11, T = 1 s, and
@@ -41,8 +42,8 @@ V = |eps|^2/2 + |z2|^2/2 this gives V' = -K1|eps|^2 - alpha1 sum|eps_j|^(1+rho) 
 The disturbance f is not compensated (the method has no estimate of it).
 """
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -96,7 +97,8 @@ class ComparisonConfig:
 
 @dataclass(frozen=True)
 class FiniteTimePerformance:
-    """h(t) = mu + (gamma1 - mu) (1 - (t - t0)/T)^(1/(1-gamma2)) before t0 + T, mu after (rad).
+    """
+    h(t) = mu + (gamma1 - mu) (1 - (t - t0)/T)^(1/(1-gamma2)) before t0 + T, mu after (rad).
 
     The solution of h' = -c (h - mu)^gamma2 with c = (gamma1 - mu)^(1-gamma2) / ((1-gamma2) T):
     h(t0) = gamma1, h(t0 + T) = mu exactly, h' continuous, h'' continuous for gamma2 >= 1/2.
@@ -140,7 +142,8 @@ class FiniteTimePerformance:
 
 
 def sig_power(x, rho, switch):
-    """sign(x) |x|^rho, replaced below |x| < switch by its C1 continuation l1 x + l2 x |x|.
+    """
+    sign(x) |x|^rho, replaced below |x| < switch by its C1 continuation l1 x + l2 x |x|.
 
     l1 = (2 - rho) switch^(rho-1), l2 = (rho - 1) switch^(rho-2) match value and slope at
     |x| = switch.  Elementwise on real or complex arrays: for the complex step |x| is continued
@@ -161,7 +164,8 @@ def sig_power(x, rho, switch):
 
 
 class ComparisonController:
-    """Finite-time prescribed-performance backstepping (see the module text), same interface.
+    """
+    Finite-time prescribed-performance backstepping (see the module text), same interface.
 
     ``model`` is a RobotModel (M, C, G of the plant, nominal); the disturbance is unknown.
     ``funnel_exits`` counts samples with |e1_j| >= q_max h.

@@ -1,4 +1,5 @@
-"""Mode ``paper``: the adaptive backstepping PPTS controller exactly as printed (n = 2).
+"""
+Mode ``paper``: the adaptive backstepping PPTS controller exactly as printed (n = 2).
 
 Step 1 is eqs. (19)-(21), step n = 2 is eqs. (36)-(38) with the robust regressor of Section III.B,
 rho = a + |sigma'| / sigma (Theorem 1, eq. 3) and the damped reciprocals of Remark 5.  The printed
@@ -41,15 +42,15 @@ R10 outside the barrier (|z1| >= kc) the EBLF and xi1 are undefined: tau is NaN 
     says why, so the simulator stops with ``diverged_at``.
 """
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
 from ppts_teleop.core.controller_practical import ControlStep
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.sigma import Sigma, damped_reciprocal
+from ppts_teleop.core.sigma import damped_reciprocal, Sigma
 
 __all__ = ['PaperConfig', 'PaperController', 'upsilon1_bar', 'Step1Signals', 'VARPI_GROUPS',
            'directional_derivative']
@@ -80,7 +81,8 @@ def _triple(decay):
 
 @dataclass(frozen=True)
 class PaperConfig:
-    """Parameters of the printed controller; defaults are Section IV.A's (T = 0.6 s).
+    """
+    Parameters of the printed controller; defaults are Section IV.A's (T = 0.6 s).
 
     T (s), a (1/s), b, alpha (1/s) of Theorem 1; eps1, eps2 the smoothing constants of steps 1
     and 2; sigma_* the adaptation gains; a1_hat0, a2_hat0 initial gain estimates; iota1, iota2,
@@ -156,7 +158,8 @@ class PaperConfig:
 
 @dataclass
 class Step1Signals:
-    """Known signals that upsilon1_bar depends on (any numeric type: float, complex, Decimal).
+    """
+    Known signals that upsilon1_bar depends on (any numeric type: float, complex, Decimal).
 
     x1d, dx1d (rad, rad/s), delta (delta_kc), d_delta (its rate), kc, dkc, rho (1/s), sinv (the
     damped reciprocal of sigma) and the estimates a1_hat, theta1_hat (n x 2n).
@@ -179,7 +182,8 @@ def _sum(v):
 
 
 def upsilon1_bar(x1, s, consts, sqrt, exp):
-    """Auxiliary stabilising function of Step 1, eqs. (19)-(20) with readings R1, R3, R5.
+    """
+    Auxiliary stabilising function of Step 1, eqs. (19)-(20) with readings R1, R3, R5.
 
     Written on plain arithmetic so that it runs on float, complex (complex-step derivative) and
     Decimal object arrays (high-precision reference in the tests).  ``consts`` = (eps1, iota1, b)
@@ -216,7 +220,8 @@ def _cexp(x):
 
 
 def directional_derivative(values, rates, consts, h, keys=None):
-    """Return d upsilon1_bar / dt along ``rates`` of the inputs in ``keys`` (default: all).
+    """
+    Return d upsilon1_bar / dt along ``rates`` of the inputs in ``keys`` (default: all).
 
     ``values`` and ``rates`` map the names of :data:`VARPI_GROUPS` ['all'] to floats or arrays;
     one complex-step evaluation with step h gives the derivative exactly up to round-off
@@ -230,7 +235,8 @@ def directional_derivative(values, rates, consts, h, keys=None):
 
 
 class PaperController:
-    """The printed controller (eqs. 19-21, 36-38), n = 2, same interface as the practical one.
+    """
+    The printed controller (eqs. 19-21, 36-38), n = 2, same interface as the practical one.
 
     ``step`` returns a ControlStep; ``last`` holds diagnostics of the latest call (xi1, |upsilon1|,
     |varpi2|, estimates and their rates); ``failure`` is None or (t, reason) once the law left its

@@ -1,4 +1,5 @@
-"""A bounded FIFO delay line: the paper's 0.5 s added latency on the teleoperation link.
+"""
+A bounded FIFO delay line: the paper's 0.5 s added latency on the teleoperation link.
 
 Items pushed at ``t_arrival`` are released by :meth:`DelayLine.pop_due` once
 ``t_release = t_arrival + delay (+ jitter)`` has passed, in arrival order. Times in seconds on the
@@ -13,7 +14,7 @@ caller's clock (a ROS node clock, so simulated time works).
 - Statistics of the achieved delay (release time, the ``now`` of :meth:`pop_due`, minus the
   arrival time) over the last ``stats_window`` releases: p50, p99, mean, max.
 
-Example:
+For example:
     >>> line = DelayLine(DelayConfig(delay=0.5))
     >>> line.push(1.0, 'a'), line.push(1.1, 'b')
     (True, True)
@@ -34,15 +35,15 @@ __all__ = ['DelayConfig', 'DelayLine']
 
 @dataclass(frozen=True)
 class DelayConfig:
-    """Delay line settings.
+    """
+    Delay line settings.
 
-    Attributes:
-        delay: nominal delay (s), >= 0.
-        max_items: capacity (items), >= 1.
-        jitter: half-width of the uniform delay jitter (s), >= 0.
-        loss: probability that an item is lost, in [0, 1).
-        seed: seeds jitter and loss.
-        stats_window: number of recent releases the delay statistics cover.
+    :param delay: nominal delay (s), >= 0.
+    :param max_items: capacity (items), >= 1.
+    :param jitter: half-width of the uniform delay jitter (s), >= 0.
+    :param loss: probability that an item is lost, in [0, 1).
+    :param seed: seeds jitter and loss.
+    :param stats_window: number of recent releases the delay statistics cover.
 
     """
 

@@ -1,4 +1,5 @@
-"""Fuse the two hands' handle positions with one Kalman filter (paper Section IV.B).
+"""
+Fuse the two hands' handle positions with one Kalman filter (paper Section IV.B).
 
 The paper integrates the command signals of the operator's two hands "utilizing a Kalman filter to
 attenuate noise in the hands motion". :class:`HandFusion` runs a filterpy ``KalmanFilter`` with a
@@ -28,7 +29,7 @@ newer than that hand's previous one, and a NaN/Inf sample are dropped and counte
 silent for longer than ``hand_timeout`` is inactive and the other carries on; with no active hand
 the state is not valid. Times in seconds on one clock (the stamps'), positions in metres.
 
-Example:
+For example:
     >>> fusion = HandFusion(FusionConfig())
     >>> fusion.add('left', 0.00, [0.01, 0.0, 0.0]), fusion.add('right', 0.005, [0.01, 0.0, 0.0])
     (True, True)
@@ -69,20 +70,20 @@ def _vec3(name, value):
 
 @dataclass(frozen=True)
 class FusionConfig:
-    """Noise model and timing of the two-hand fusion.
+    """
+    Noise model and timing of the two-hand fusion.
 
-    Attributes:
-        noise_left: measurement noise std of the left hand per axis (m), R = noise^2 I.
-        noise_right: same for the right hand (m).
-        accel_psd: spectral density q of the white acceleration driving the model (m^2/s^3).
-            Smaller q smooths more (tremor is attenuated) and lags more.
-        hand_timeout: a hand silent for longer than this is dropped (s).
-        reorder_window: late samples up to this age are fused in stamp order (s).
-        offset_left: static calibration offset of the left device, subtracted (m).
-        offset_right: static calibration offset of the right device, subtracted (m).
-        estimate_relative_offset: learn the left-right offset online (see module docstring).
-        bias_tau: time constant of that estimate (s).
-        initial_velocity_std: prior velocity std when the filter (re)starts (m/s).
+    :param noise_left: measurement noise std of the left hand per axis (m), R = noise^2 I.
+    :param noise_right: same for the right hand (m).
+    :param accel_psd: spectral density q of the white acceleration driving the model (m^2/s^3).
+        Smaller q smooths more (tremor is attenuated) and lags more.
+    :param hand_timeout: a hand silent for longer than this is dropped (s).
+    :param reorder_window: late samples up to this age are fused in stamp order (s).
+    :param offset_left: static calibration offset of the left device, subtracted (m).
+    :param offset_right: static calibration offset of the right device, subtracted (m).
+    :param estimate_relative_offset: learn the left-right offset online (see module docstring).
+    :param bias_tau: time constant of that estimate (s).
+    :param initial_velocity_std: prior velocity std when the filter (re)starts (m/s).
 
     """
 
@@ -162,7 +163,8 @@ class HandFusion:
 
     # ----------------------------------------------------------------------------- input
     def add(self, side, stamp_s, position):
-        """Fuse one sample of ``side`` ('left'/'right') taken at ``stamp_s`` (s), position (m).
+        """
+        Fuse one sample of ``side`` ('left'/'right') taken at ``stamp_s`` (s), position (m).
 
         Returns True if it was fused, False if it was dropped (and counted). An unknown side is a
         programming error (DomainError).
@@ -277,7 +279,8 @@ class HandFusion:
                      if self._last[side] is not None and t - self._last[side] <= timeout)
 
     def state_at(self, t):
-        """Fused position (m), velocity (m/s) predicted to ``t`` (s), and validity.
+        """
+        Fused position (m), velocity (m/s) predicted to ``t`` (s), and validity.
 
         Does not change the filter. Valid when at least one hand is active at ``t``.
         """
@@ -293,7 +296,7 @@ class HandFusion:
 
     @property
     def covariance(self):
-        """Current P (6x6)."""
+        """Return the current covariance P (6x6)."""
         return self._kf.P.copy()
 
     @property

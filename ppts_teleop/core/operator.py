@@ -1,4 +1,5 @@
-"""A simulated operator hand drawing a circle on an Omega.7 handle (paper Section IV.B).
+"""
+A simulated operator hand drawing a circle on an Omega.7 handle (paper Section IV.B).
 
 The experiment of the paper asks an operator to draw a 9 cm-radius circle with both hands on two
 haptic devices. :class:`OperatorHand` reproduces one hand as a deterministic function of time and
@@ -8,7 +9,7 @@ and sensor noise, plus scripted dropouts (the hand is silent between ``t_a`` and
 
 Positions in metres in the device frame, times in seconds since the start of the drawing.
 
-Example:
+For example:
     >>> hand = OperatorHand(OperatorConfig(seed=3))
     >>> p = hand.sample(5.0)
     >>> p.shape
@@ -16,7 +17,7 @@ Example:
     >>> bool(abs(np.linalg.norm(hand.intended(5.0)[0][:2]) - 0.09) < 0.005)
     True
 
-"""
+"""  # noqa: A005 (the module is ppts_teleop.core.operator, never imported as 'operator')
 from dataclasses import dataclass, field
 import math
 from typing import Tuple
@@ -35,7 +36,8 @@ _DRIFT_COMPONENTS = 2
 
 
 def smoothstep(u):
-    """Quintic ramp s(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1] (0 before, 1 after), and s'(u).
+    """
+    Quintic ramp s(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1] (0 before, 1 after), and s'(u).
 
     Zero first and second derivatives at both ends: the hand starts and reaches full speed
     without a jerk.
@@ -59,29 +61,30 @@ def _smoothstep_integral(u):
 
 @dataclass(frozen=True)
 class OperatorConfig:
-    """How one hand draws the circle.
+    """
+    How one hand draws the circle.
 
-    Attributes:
-        radius: circle radius (m), 0.09 in the paper.
-        period: time of one revolution at nominal speed (s).
-        centre: circle centre in the device frame (m), 3 values.
-        start_phase: angle where the pen starts (rad).
-        plane: 'xy', 'xz' or 'yz', the device axes spanned by the circle.
-        direction: +1 counter-clockwise, -1 clockwise.
-        ramp_time: duration of the smooth start (s): radius and speed grow from 0 with a quintic
-            ramp, so the hand leaves the centre and spirals onto the circle.
-        speed_variation: relative amplitude of the drawing-speed modulation (0 = constant speed).
-        speed_variation_freq: frequency of that modulation (Hz).
-        speed_phase: phase of that modulation (rad). It is part of the intent, not seeded, so
-            two hands with the same settings draw in step.
-        tremor_amplitude: RMS of the physiological tremor per axis (m), ~0.1-0.5 mm.
-        tremor_band: (low, high) band of the tremor components (Hz), 8-12 Hz.
-        drift_amplitude: amplitude of the slow postural drift per axis (m).
-        drift_freq: frequency of the drift (Hz).
-        offset: constant offset of this hand in the device frame (m), 3 values.
-        noise_std: white sensor noise per axis (m).
-        seed: seeds the tremor/drift phases and the sensor noise.
-        dropouts: ((t_a, t_b), ...) windows where the hand is silent (s).
+    :param radius: circle radius (m), 0.09 in the paper.
+    :param period: time of one revolution at nominal speed (s).
+    :param centre: circle centre in the device frame (m), 3 values.
+    :param start_phase: angle where the pen starts (rad).
+    :param plane: 'xy', 'xz' or 'yz', the device axes spanned by the circle.
+    :param direction: +1 counter-clockwise, -1 clockwise.
+    :param ramp_time: duration of the smooth start (s): radius and speed grow from 0 with a quintic
+        ramp, so the hand leaves the centre and spirals onto the circle.
+    :param speed_variation: relative amplitude of the drawing-speed modulation (0: constant
+        speed).
+    :param speed_variation_freq: frequency of that modulation (Hz).
+    :param speed_phase: phase of that modulation (rad). It is part of the intent, not seeded, so
+        two hands with the same settings draw in step.
+    :param tremor_amplitude: RMS of the physiological tremor per axis (m), ~0.1-0.5 mm.
+    :param tremor_band: (low, high) band of the tremor components (Hz), 8-12 Hz.
+    :param drift_amplitude: amplitude of the slow postural drift per axis (m).
+    :param drift_freq: frequency of the drift (Hz).
+    :param offset: constant offset of this hand in the device frame (m), 3 values.
+    :param noise_std: white sensor noise per axis (m).
+    :param seed: seeds the tremor/drift phases and the sensor noise.
+    :param dropouts: ((t_a, t_b), ...) windows where the hand is silent (s).
 
     """
 
@@ -184,7 +187,8 @@ class OperatorHand:
         return s, ds / ramp, ramp * _smoothstep_integral(t / ramp)
 
     def intended(self, t):
-        """Intended pen position (m) and velocity (m/s) at ``t``: circle plus slow drift.
+        """
+        Intended pen position (m) and velocity (m/s) at ``t``: circle plus slow drift.
 
         The circle: radius r(t) = R s(t), phase
         theta(t) = phi0 + d w [S(t) + s(t) (a/W)(cos(phiv) - cos(W t + phiv))],

@@ -1,4 +1,5 @@
-"""The 2-DoF planar robot, trajectory, disturbance, constraints and initial states of Section IV.A.
+"""
+The 2-DoF planar robot, trajectory, disturbance, constraints and initial states of Section IV.A.
 
 Eq. (42): M(x1) x2' + C(x1, x2) x2 + G(x1) + f(t) = u with m1 = m2 = 2 kg, l1 = l2 = 2 m,
 g = 9.8 m/s^2 (point masses at the link ends, gravity in the plane of motion).
@@ -62,7 +63,8 @@ def paper_x1d(ts):
 
 
 class PaperDisturbance:
-    """f(t) = [10 sin 8t + w1, 10 sin 10t + w2] N m with w_j ~ N(5, 10).
+    """
+    f(t) = [10 sin 8t + w1, 10 sin 10t + w2] N m with w_j ~ N(5, 10).
 
     N(5, 10) is read as mean 5, VARIANCE 10 (standard deviation sqrt(10) = 3.16 N m), the usual
     N(mu, sigma^2) notation.  The random part is held for ``hold`` seconds (1 ms) and is a

@@ -1,4 +1,5 @@
-"""Rigid-body model of a robot from a URDF (pinocchio): M(q), C(q, v), G(q), forward dynamics.
+"""
+Rigid-body model of a robot from a URDF (pinocchio): M(q), C(q, v), G(q), forward dynamics.
 
 Equation of motion: M(q) v' + C(q, v) v + G(q) = tau (N m, rad, rad/s).
 """

@@ -1,4 +1,5 @@
-"""Kinematics of the horizontal 2-DoF SCARA: forward kinematics, analytic IK, workspace mapping.
+"""
+Kinematics of the horizontal 2-DoF SCARA: forward kinematics, analytic IK, workspace mapping.
 
 The model is ``ppts_teleop/urdf/scara_2dof.urdf`` loaded with pinocchio. Positions are planar
 (x, y) in metres in the robot base frame (the frame of ``scara_base_link``; both joint axes are
@@ -47,7 +48,8 @@ def _finite_vector(value, size, what):
 
 @dataclass(frozen=True)
 class IKResult:
-    """Outcome of :meth:`Scara.ik`.
+    """
+    Outcome of :meth:`Scara.ik`.
 
     ``q`` joint angles (rad); ``target`` the requested position (m); ``reached`` FK(q) (m);
     ``clamped`` True when the target was moved onto the usable workspace; ``reason`` one of
@@ -65,7 +67,8 @@ class IKResult:
 
 @dataclass(frozen=True)
 class WorkspaceMap:
-    """Map from the master (operator) frame to the robot base frame.
+    """
+    Map from the master (operator) frame to the robot base frame.
 
     ``p_base = offset + scale * Rz(yaw) @ p_master[:2]`` with ``scale`` (dimensionless),
     ``yaw`` (rad) and ``offset`` (x, y) in metres. The z of the master is ignored (the robot is
@@ -107,7 +110,8 @@ class WorkspaceMap:
 
 
 class Scara:
-    """Kinematics of the 2-DoF SCARA loaded from its URDF with pinocchio.
+    """
+    Kinematics of the 2-DoF SCARA loaded from its URDF with pinocchio.
 
     ``margin`` (m) keeps targets away from the elbow singularities (full extension and the
     folded/joint-limit radius); ``elbow`` (+1 or -1) picks the sign of q2 of the analytic IK.
@@ -188,7 +192,8 @@ class Scara:
         return np.array([q1, q2])
 
     def refine(self, q, goal, iters=10, damping=1e-6, tol=1e-12):
-        """Damped-least-squares refinement of ``q`` (rad) toward ``goal`` (m) within limits.
+        """
+        Damped-least-squares refinement of ``q`` (rad) toward ``goal`` (m) within limits.
 
         dq = J^T (J J^T + damping I)^-1 (goal - fk(q)), as in pinocchio's IK example.
         """
@@ -204,7 +209,8 @@ class Scara:
         return q
 
     def ik(self, p, elbow=None):
-        """Joint angles (rad) for the planar target ``p`` (m), clamped into the workspace.
+        """
+        Joint angles (rad) for the planar target ``p`` (m), clamped into the workspace.
 
         Raises DomainError for non-finite input. See :class:`IKResult`.
         """

@@ -1,4 +1,5 @@
-"""Stale-data policy of the remote controller: what to do when commands or feedback stop.
+"""
+Stale-data policy of the remote controller: what to do when commands or feedback stop.
 
 States (evaluated at every control step, local clock, seconds):
 
@@ -54,7 +55,8 @@ class WatchdogConfig:
 
 @dataclass(frozen=True)
 class WatchdogDecision:
-    """What the control step may do.
+    """
+    What the control step may do.
 
     ``control``: run the controller and let the trigger publish; ``hold_reference``: the command
     is stale (the reference is held); ``send_zero``: publish one zero-effort command now;
@@ -76,7 +78,7 @@ class Watchdog:
         self.last_command = math.nan
         self.last_feedback = math.nan
         self.state = WatchdogState.WAITING
-        self.entered = {state: 0 for state in WatchdogState}
+        self.entered = dict.fromkeys(WatchdogState, 0)
         self.zero_commands = 0
         self._suspect = {'command': False, 'feedback': False}
 

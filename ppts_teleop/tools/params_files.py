@@ -1,15 +1,16 @@
 """Parameter values of a node outside ROS: its declared defaults overlaid with a params file."""
 from pathlib import Path
 
-import yaml
-
 from ppts_teleop.core.errors import ConfigError
+
+import yaml
 
 __all__ = ['node_params']
 
 
 def node_params(specs, path, node_name):
-    """Values of ``specs`` (the node's Param list) for ``node_name`` from the params file ``path``.
+    """
+    Values of ``specs`` (the node's Param list) for ``node_name`` from the params file ``path``.
 
     The file is in ROS params-file form: ``/**:`` and ``<node_name>:`` sections, each with
     ``ros__parameters``; the node's section wins. Values are checked like the node checks them.

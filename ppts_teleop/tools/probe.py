@@ -10,7 +10,8 @@ from rclpy.signals import SignalHandlerOptions
 
 
 class Probe:
-    """A node spinning in a background thread with its own context.
+    """
+    A node spinning in a background thread with its own context.
 
     ``messages[topic]`` collects ``(receive_monotonic_s, msg)`` for each subscription; other
     entities can be made on ``.node`` directly. ``signal_handlers=False`` leaves Ctrl-C to the

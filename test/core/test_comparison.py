@@ -1,7 +1,6 @@
 """Comparison controller of Fig. 3: finite-time funnel, fractional terms, closed loop."""
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core import planar_robot as pr
 from ppts_teleop.core.comparison import (ComparisonConfig, ComparisonController,
@@ -9,6 +8,8 @@ from ppts_teleop.core.comparison import (ComparisonConfig, ComparisonController,
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.simulator import simulate
+
+import pytest
 
 
 def test_performance_function_reaches_mu_exactly_at_T_and_stays():

@@ -3,21 +3,22 @@
 from decimal import Decimal, localcontext
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core import planar_robot as pr
-from ppts_teleop.core.controller_paper import (PaperConfig, PaperController, Step1Signals,
-                                               VARPI_GROUPS, directional_derivative,
-                                               upsilon1_bar)
+from ppts_teleop.core.controller_paper import (directional_derivative, PaperConfig,
+                                               PaperController, Step1Signals, upsilon1_bar,
+                                               VARPI_GROUPS)
 from ppts_teleop.core.eblf import xi1
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.simulator import simulate
 from ppts_teleop.core.trigger import EventTrigger
 
+import pytest
+
 
 def _state(offset, seed=3):
-    """Inputs of upsilon1_bar and their rates at t = 0.3 s of the T = 0.6 s run."""
+    """Return the inputs of upsilon1_bar and their rates at t = 0.3 s of the T = 0.6 s run."""
     rng = np.random.default_rng(seed)
     cfg = PaperConfig(T=0.6)
     ctl = PaperController(cfg)

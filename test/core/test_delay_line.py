@@ -1,9 +1,10 @@
 """Delay line: exact delay, order, bounded memory, jitter, loss, statistics."""
 import numpy as np
-import pytest
 
 from ppts_teleop.core.delay_line import DelayConfig, DelayLine
 from ppts_teleop.core.errors import ConfigError
+
+import pytest
 
 
 def _drive(line, arrivals, tick=0.001, t_end=None):

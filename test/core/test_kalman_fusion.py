@@ -3,11 +3,12 @@ import math
 
 from filterpy.common import Q_continuous_white_noise
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.kalman_fusion import FusionConfig, HandFusion
 from ppts_teleop.core.operator import OperatorConfig, OperatorHand
+
+import pytest
 
 NOISE = 0.0005
 DT = 0.005          # 200 Hz per hand
@@ -15,8 +16,8 @@ DT = 0.005          # 200 Hz per hand
 
 def _hands(**kwargs):
     # both hands draw the same circle in step (no speed variation), each with its own noise
-    common = dict(noise_std=NOISE, tremor_amplitude=0.0, drift_amplitude=0.0,
-                  speed_variation=0.0)
+    common = {'noise_std': NOISE, 'tremor_amplitude': 0.0, 'drift_amplitude': 0.0,
+              'speed_variation': 0.0}
     common.update(kwargs)
     left = OperatorHand(OperatorConfig(seed=1, **common))
     right = OperatorHand(OperatorConfig(seed=2, **common))

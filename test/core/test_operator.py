@@ -1,9 +1,10 @@
 """Simulated operator hand: circle geometry, tremor band, determinism, dropouts."""
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.operator import OperatorConfig, OperatorHand, smoothstep
+
+import pytest
 
 RATE = 500.0
 

@@ -3,10 +3,11 @@
 import math
 
 import numpy as np
-import pytest
 
-from ppts_teleop.core.planar_robot import (PaperDisturbance, X1_0, closed_form, paper_constraint,
-                                           paper_reference, planar_model)
+from ppts_teleop.core.planar_robot import (closed_form, paper_constraint, paper_reference,
+                                           PaperDisturbance, planar_model, X1_0)
+
+import pytest
 
 
 def test_pinocchio_matches_eq42_closed_form():

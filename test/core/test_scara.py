@@ -2,10 +2,11 @@
 import math
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.scara import Scara, WorkspaceMap
+
+import pytest
 
 
 @pytest.fixture(scope='module')

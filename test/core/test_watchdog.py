@@ -1,10 +1,10 @@
 """Watchdog: the stale-command and stale-feedback policy as a state machine."""
 import math
 
-import pytest
-
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
+
+import pytest
 
 S = WatchdogState
 
@@ -93,8 +93,9 @@ def test_a_late_consumer_is_not_mistaken_for_stale_feedback():
     assert wd.entered[S.STALE_FEEDBACK] == 0
 
 
-@pytest.mark.parametrize('kwargs', [dict(command_timeout=0.0), dict(feedback_timeout=-1.0),
-                                    dict(command_timeout=math.inf)])
+@pytest.mark.parametrize('kwargs', [{'command_timeout': 0.0},
+                                    {'feedback_timeout': -1.0},
+                                    {'command_timeout': math.inf}])
 def test_invalid_timeouts_are_refused(kwargs):
     with pytest.raises(ConfigError):
         WatchdogConfig(**kwargs)
