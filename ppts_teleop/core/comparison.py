@@ -44,13 +44,20 @@ The disturbance f is not compensated (the method has no estimate of it).
 
 from dataclasses import dataclass
 import math
+from typing import Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.controller_practical import ControlStep
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.reference import Reference
+from ppts_teleop.core.robot_model import RobotModel
 
 __all__ = ['ComparisonConfig', 'FiniteTimePerformance', 'ComparisonController', 'sig_power']
+
+# real, or complex along the complex step
+Array = npt.NDArray[Any]
 
 
 @dataclass(frozen=True)
@@ -70,7 +77,7 @@ class ComparisonConfig:
     q_max: float = 1.0 - 1e-9
     complex_step: float = 1e-30
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ('K1', 'K2', 'alpha1', 'alpha2', 'gamma1', 'mu', 'T', 'switch',
                      'complex_step'):
             value = getattr(self, name)
@@ -86,7 +93,7 @@ class ComparisonConfig:
             raise ConfigError(f'q_max must be in (0, 1), got {self.q_max}')
 
     @classmethod
-    def from_dict(cls, d):
+    def from_dict(cls, d: Optional[Mapping[str, Any]]) -> 'ComparisonConfig':
         """Build from a mapping of field names; unknown keys raise ConfigError."""
         d = dict(d or {})
         unknown = sorted(set(d) - set(cls.__dataclass_fields__))
@@ -115,33 +122,33 @@ class FiniteTimePerformance:
     t0: float = 0.0
 
     @property
-    def exponent(self):
+    def exponent(self) -> float:
         """1 / (1 - gamma2)."""
         return 1.0 / (1.0 - self.gamma2)
 
-    def _s(self, t):
+    def _s(self, t: Any) -> Any:
         return max(0.0, 1.0 - (t - self.t0) / self.T)
 
-    def value(self, t):
+    def value(self, t: Any) -> Any:
         """h(t) (rad)."""
         return self.mu + (self.gamma1 - self.mu) * self._s(t) ** self.exponent
 
-    def d1(self, t):
+    def d1(self, t: Any) -> Any:
         """h'(t) (rad/s)."""
         p = self.exponent
         return -(self.gamma1 - self.mu) * p / self.T * self._s(t) ** (p - 1.0)
 
-    def d2(self, t):
+    def d2(self, t: Any) -> Any:
         """h''(t) (rad/s^2)."""
         p = self.exponent
         return (self.gamma1 - self.mu) * p * (p - 1.0) / self.T ** 2 * self._s(t) ** (p - 2.0)
 
-    def rate_constant(self):
+    def rate_constant(self) -> float:
         """Return c of h' = -c (h - mu)^gamma2 (rad^(1-gamma2)/s)."""
         return (self.gamma1 - self.mu) ** (1.0 - self.gamma2) / ((1.0 - self.gamma2) * self.T)
 
 
-def sig_power(x, rho, switch):
+def sig_power(x: npt.ArrayLike, rho: float, switch: float) -> Array:
     """
     sign(x) |x|^rho, replaced below |x| < switch by its C1 continuation l1 x + l2 x |x|.
 
@@ -171,10 +178,11 @@ class ComparisonController:
     ``funnel_exits`` counts samples with |e1_j| >= q_max h.
     """
 
-    def __init__(self, config=None, model=None):
+    def __init__(self, config: Union[ComparisonConfig, Mapping[str, Any], None] = None,
+                 model: Optional[RobotModel] = None):
         if config is None:
             config = ComparisonConfig()
-        elif isinstance(config, dict):
+        elif isinstance(config, Mapping):
             config = ComparisonConfig.from_dict(config)
         if model is None:
             from ppts_teleop.core.planar_robot import planar_model
@@ -183,13 +191,14 @@ class ComparisonController:
         self.model = model
         self.reset(0.0)
 
-    def reset(self, t0=0.0):
+    def reset(self, t0: float = 0.0) -> None:
         """Restart the funnel at t0 (s)."""
         c = self.config
         self.perf = FiniteTimePerformance(c.gamma1, c.gamma2, c.mu, c.T, float(t0))
         self.funnel_exits = 0
 
-    def _virtual(self, x1, x1d, dx1d, h, dh):
+    def _virtual(self, x1: Array, x1d: Array, dx1d: Array, h: Any,
+                 dh: Any) -> Tuple[Array, Array, Array]:
         c = self.config
         q = (x1 - x1d) / h
         q = np.where(np.real(q) > c.q_max, c.q_max, np.where(np.real(q) < -c.q_max, -c.q_max, q))
@@ -198,7 +207,8 @@ class ComparisonController:
         x2v = dx1d + dh * q - gain * (c.K1 * eps + c.alpha1 * sig_power(eps, c.rho, c.switch))
         return x2v, eps, gain
 
-    def step(self, t, x1, x2, ref):
+    def step(self, t: float, x1: npt.ArrayLike, x2: npt.ArrayLike,
+             ref: Reference) -> ControlStep:
         """Torque (N m) at t (s) from x1 (rad), x2 (rad/s) and the reference."""
         c = self.config
         x1 = np.asarray(x1, dtype=float)

@@ -25,8 +25,10 @@ For example:
 from collections import deque
 from dataclasses import dataclass
 import math
+from typing import Any, Deque, Dict, List, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 
@@ -54,7 +56,7 @@ class DelayConfig:
     seed: int = 0
     stats_window: int = 2000
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         checks = [
             (math.isfinite(self.delay) and self.delay >= 0.0,
              f'delay must be finite and >= 0 s, got {self.delay}'),
@@ -78,18 +80,18 @@ class DelayLine:
     def __init__(self, config: DelayConfig):
         self.config = config
         self._rng = np.random.default_rng([int(config.seed), 0xde1a])
-        self._queue = deque()
+        self._queue: Deque[Tuple[float, float, Any]] = deque()
         self._last_release = -math.inf
-        self._achieved = deque(maxlen=int(config.stats_window))
+        self._achieved: Deque[float] = deque(maxlen=int(config.stats_window))
         self.pushed = 0
         self.released = 0
         self.lost = 0
         self.overflow = 0
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self._queue)
 
-    def push(self, t_arrival, item):
+    def push(self, t_arrival: float, item: Any) -> bool:
         """Enqueue ``item`` that arrived at ``t_arrival`` (s); False if it was lost."""
         self.pushed += 1
         c = self.config
@@ -107,13 +109,13 @@ class DelayLine:
         self._queue.append((t_release, t_arrival, item))
         return True
 
-    def next_due(self):
+    def next_due(self) -> Optional[float]:
         """Release time (s) of the oldest item, or None when empty."""
         return self._queue[0][0] if self._queue else None
 
-    def pop_due(self, now):
+    def pop_due(self, now: float) -> List[Any]:
         """Remove and return, in order, the items whose release time is <= ``now`` (s)."""
-        out = []
+        out: List[Any] = []
         queue = self._queue
         while queue and queue[0][0] <= now:
             _, t_arrival, item = queue.popleft()
@@ -122,16 +124,16 @@ class DelayLine:
         self.released += len(out)
         return out
 
-    def clear(self):
+    def clear(self) -> None:
         """Drop everything held (e.g. after the clock jumped back); counters are kept."""
         self._queue.clear()
         self._last_release = -math.inf
 
-    def achieved(self):
+    def achieved(self) -> npt.NDArray[np.float64]:
         """Recent achieved delays (s) as an array, oldest first."""
         return np.array(self._achieved, dtype=float)
 
-    def stats(self):
+    def stats(self) -> Dict[str, float]:
         """Counters and p50/p99/mean/max of the recent achieved delays (s; NaN before any)."""
         d = self.achieved()
         if d.size:

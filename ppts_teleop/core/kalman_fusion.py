@@ -43,10 +43,11 @@ For example:
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Tuple
+from typing import Any, Deque, Dict, Optional, Tuple
 
 from filterpy.kalman import KalmanFilter
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 
@@ -60,8 +61,12 @@ _I3 = np.eye(3)
 _MAX_LEARN_STEP_S = 0.02
 _COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order')
 
+Vector = npt.NDArray[np.float64]
+# (t before, x, P) of the filter before a sample was fused
+_Snapshot = Tuple[float, Vector, Vector]
 
-def _vec3(name, value):
+
+def _vec3(name: str, value: Any) -> Tuple[float, ...]:
     vec = tuple(float(v) for v in value)
     if len(vec) != 3 or not all(math.isfinite(v) for v in vec):
         raise ConfigError(f'{name} must be 3 finite numbers, got {value!r}')
@@ -98,7 +103,7 @@ class FusionConfig:
     bias_tau: float = 2.0
     initial_velocity_std: float = 0.5
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, 'offset_left', _vec3('offset_left', self.offset_left))
         object.__setattr__(self, 'offset_right', _vec3('offset_right', self.offset_right))
         positive = ('noise_left', 'noise_right', 'accel_psd', 'hand_timeout', 'bias_tau',
@@ -126,21 +131,21 @@ class HandFusion:
         self._kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])      # H = [I, 0]
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the state and the hands' last stamps (counters and offset estimate are kept)."""
-        self._t = None
-        self._last = dict.fromkeys(SIDES)
-        self._innovation = dict.fromkeys(SIDES)
-        self._history = deque()
+        self._t: Optional[float] = None
+        self._last: Dict[str, Optional[float]] = dict.fromkeys(SIDES)
+        self._innovation: Dict[str, Optional[Tuple[float, Vector]]] = dict.fromkeys(SIDES)
+        self._history: Deque[Tuple[float, str, Vector, _Snapshot]] = deque()
 
     # ----------------------------------------------------------------------------- model
     @staticmethod
-    def _F(dt):
+    def _F(dt: float) -> Vector:
         F = np.eye(6)
         F[0:3, 3:6] = dt * np.eye(3)                                 # p' = p + dt v
         return F
 
-    def _Q(self, dt):
+    def _Q(self, dt: float) -> Vector:
         # Q = q [[dt^3/3 I, dt^2/2 I], [dt^2/2 I, dt I]]: filterpy's
         # Q_continuous_white_noise(dim=2, dt, q, block_size=3, order_by_dim=False), written out
         # because it is built for every sample (a test checks they agree).
@@ -151,18 +156,18 @@ class HandFusion:
         Q[3:6, 3:6] = (q * dt) * _I3
         return Q
 
-    def _start(self, stamp, z):
+    def _start(self, stamp: float, z: Vector) -> None:
         kf = self._kf
         kf.x = np.concatenate([z, np.zeros(3)]).reshape(6, 1)        # x0 = [z, 0]
         kf.P = np.diag([self._r_max() ** 2] * 3
                        + [self.config.initial_velocity_std ** 2] * 3)  # P0
         self._t = stamp
 
-    def _r_max(self):
+    def _r_max(self) -> float:
         return max(self._r.values())
 
     # ----------------------------------------------------------------------------- input
-    def add(self, side, stamp_s, position):
+    def add(self, side: str, stamp_s: float, position: npt.ArrayLike) -> bool:
         """
         Fuse one sample of ``side`` ('left'/'right') taken at ``stamp_s`` (s), position (m).
 
@@ -202,13 +207,14 @@ class HandFusion:
         self._prune()
         return True
 
-    def _corrected(self, side, z):
+    def _corrected(self, side: str, z: Vector) -> Vector:
         half = 0.5 * self._relative
         return z - half if side == 'left' else z + half
 
-    def _fuse(self, side, stamp, z, learn):
+    def _fuse(self, side: str, stamp: float, z: Vector, learn: bool) -> None:
         """Predict the filter to ``stamp`` and update it with ``z`` of ``side``."""
         kf = self._kf
+        assert self._t is not None, 'fused before the filter started'
         snapshot = (self._t, kf.x.copy(), kf.P.copy())
         dt = stamp - self._t
         if dt > 0.0:
@@ -222,22 +228,25 @@ class HandFusion:
         # S = H P H' + R; K = P H' S^-1; x = x + K y; P = (I - K H) P
         self._commit(side, stamp, z, replay=not learn, history_entry=snapshot)
 
-    def _commit(self, side, stamp, z, replay, history_entry):
+    def _commit(self, side: str, stamp: float, z: Vector, replay: bool,
+                history_entry: Optional[_Snapshot]) -> None:
         if history_entry is not None:
             self._history.append((stamp, side, z, history_entry))
         if not replay:
             self._last[side] = max(stamp, self._last[side] or -math.inf)
 
-    def _learn_offset(self, side, stamp, z):
+    def _learn_offset(self, side: str, stamp: float, z: Vector) -> None:
         """Track the left-right offset d from the two hands' raw innovations (both active)."""
         innovation = z - self._kf.x[0:3, 0]                          # y_raw = z - H x
-        self._innovation[side] = (stamp, innovation)
+        own = (stamp, innovation)
+        self._innovation[side] = own
         other = self._innovation['right' if side == 'left' else 'left']
         if not self.config.estimate_relative_offset or other is None:
             return
         if stamp - other[0] > self.config.hand_timeout:
             return
-        observed = (self._innovation['left'][1] - self._innovation['right'][1])
+        left, right = (own, other) if side == 'left' else (other, own)
+        observed = left[1] - right[1]
         previous_own = self._last[side]
         dt = stamp - previous_own if previous_own is not None else 0.0
         # a hand back from a gap must not reset d to one noisy observation: cap the step
@@ -246,14 +255,14 @@ class HandFusion:
         # d = E[z_left - z_right]: the left hand reads d/2 above the mean of the hands.
         self._relative = self._relative + alpha * (observed - self._relative)
 
-    def _can_rewind(self, stamp):
+    def _can_rewind(self, stamp: float) -> bool:
         """Tell whether the snapshot before the first sample later than ``stamp`` is kept."""
         for entry_stamp, _, _, (t_before, _, _) in self._history:
             if entry_stamp > stamp:
                 return t_before <= stamp
         return False
 
-    def _rewind_and_insert(self, side, stamp, z):
+    def _rewind_and_insert(self, side: str, stamp: float, z: Vector) -> None:
         """Restore the snapshot before the first later sample, fuse ``z``, replay the rest."""
         later = []
         while self._history and self._history[-1][0] > stamp:
@@ -266,19 +275,20 @@ class HandFusion:
         for entry_stamp, entry_side, entry_z, _ in later:
             self._fuse(entry_side, entry_stamp, entry_z, learn=False)
 
-    def _prune(self):
+    def _prune(self) -> None:
+        assert self._t is not None, 'pruned before the filter started'
         horizon = self._t - self.config.reorder_window
         while self._history and self._history[0][0] < horizon:
             self._history.popleft()
 
     # ----------------------------------------------------------------------------- output
-    def active_hands(self, t):
+    def active_hands(self, t: float) -> Tuple[str, ...]:
         """Hands whose last sample is at most ``hand_timeout`` older than ``t`` (s)."""
         timeout = self.config.hand_timeout
         return tuple(side for side in SIDES
-                     if self._last[side] is not None and t - self._last[side] <= timeout)
+                     if (last := self._last[side]) is not None and t - last <= timeout)
 
-    def state_at(self, t):
+    def state_at(self, t: float) -> Tuple[Vector, Vector, bool]:
         """
         Fused position (m), velocity (m/s) predicted to ``t`` (s), and validity.
 
@@ -290,27 +300,28 @@ class HandFusion:
         return x[0:3].copy(), x[3:6].copy(), bool(self.active_hands(t))
 
     @property
-    def time(self):
+    def time(self) -> Optional[float]:
         """Stamp of the last fused sample (s), None before the first."""
         return self._t
 
     @property
-    def covariance(self):
+    def covariance(self) -> Vector:
         """Return the current covariance P (6x6)."""
         return self._kf.P.copy()
 
     @property
-    def relative_offset(self):
+    def relative_offset(self) -> Vector:
         """Estimated offset left - right after calibration (m)."""
         return self._relative.copy()
 
-    def last_stamp(self, side):
+    def last_stamp(self, side: str) -> Optional[float]:
         """Stamp of the newest accepted sample of ``side`` (s), or None."""
         return self._last[side]
 
-    def stats(self):
+    def stats(self) -> Dict[str, Any]:
         """Counters per hand, restarts, and the relative offset estimate, as a flat dict."""
-        out = {f'{k}_{side}': v for side in SIDES for k, v in self.counters[side].items()}
+        out: Dict[str, Any] = {f'{k}_{side}': v
+                               for side in SIDES for k, v in self.counters[side].items()}
         out['restarts'] = self.restarts
         out['relative_offset_m'] = [float(v) for v in self._relative]
         return out

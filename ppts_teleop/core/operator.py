@@ -20,13 +20,16 @@ For example:
 """  # noqa: A005 (the module is ppts_teleop.core.operator, never imported as 'operator')
 from dataclasses import dataclass, field
 import math
-from typing import Tuple
+from typing import Any, Mapping, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 
 __all__ = ['PLANES', 'OperatorConfig', 'OperatorHand', 'smoothstep']
+
+Vector = npt.NDArray[np.float64]
 
 #: Drawing planes: the two device axes spanned by the circle.
 PLANES = {'xy': (0, 1), 'xz': (0, 2), 'yz': (1, 2)}
@@ -35,7 +38,7 @@ _TREMOR_COMPONENTS = 3
 _DRIFT_COMPONENTS = 2
 
 
-def smoothstep(u):
+def smoothstep(u: float) -> Tuple[float, float]:
     """
     Quintic ramp s(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1] (0 before, 1 after), and s'(u).
 
@@ -50,7 +53,7 @@ def smoothstep(u):
             30.0 * u * u * (1.0 - u) ** 2)
 
 
-def _smoothstep_integral(u):
+def _smoothstep_integral(u: float) -> float:
     """Integral of :func:`smoothstep` from 0 to u (u in ramp units)."""
     if u <= 0.0:
         return 0.0
@@ -107,7 +110,7 @@ class OperatorConfig:
     seed: int = 0
     dropouts: Tuple[Tuple[float, float], ...] = field(default_factory=tuple)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ('centre', 'offset'):
             value = tuple(float(v) for v in getattr(self, name))
             if len(value) != 3 or not all(math.isfinite(v) for v in value):
@@ -146,7 +149,7 @@ class OperatorConfig:
                 raise ConfigError(message)
 
     @classmethod
-    def from_dict(cls, values):
+    def from_dict(cls, values: Mapping[str, Any]) -> 'OperatorConfig':
         """Build from a dict (e.g. ROS parameters); unknown keys are refused."""
         known = set(cls.__dataclass_fields__)
         unknown = set(values) - known
@@ -174,11 +177,11 @@ class OperatorHand:
         self._centre = np.array(config.centre)
         self._offset = np.array(config.offset)
 
-    def silent(self, t):
+    def silent(self, t: float) -> bool:
         """Tell whether the hand is in a scripted dropout window at time ``t`` (s)."""
         return any(a <= t < b for a, b in self.config.dropouts)
 
-    def _ramp(self, t):
+    def _ramp(self, t: float) -> Tuple[float, float, float]:
         """Ramp s(t), s'(t) (1/s) and its integral S(t) (s) of the smooth start."""
         ramp = self.config.ramp_time
         if ramp <= 0.0:
@@ -186,7 +189,7 @@ class OperatorHand:
         s, ds = smoothstep(t / ramp)
         return s, ds / ramp, ramp * _smoothstep_integral(t / ramp)
 
-    def intended(self, t):
+    def intended(self, t: float) -> Tuple[Vector, Vector]:
         """
         Intended pen position (m) and velocity (m/s) at ``t``: circle plus slow drift.
 
@@ -217,20 +220,20 @@ class OperatorHand:
         vel += self._drift_amp * (2.0 * math.pi * self._drift_freq * np.cos(arg)).sum(axis=1)
         return pos, vel
 
-    def tremor(self, t):
+    def tremor(self, t: float) -> Tuple[Vector, Vector]:
         """Physiological tremor displacement (m) and velocity (m/s) at ``t``."""
         arg = 2.0 * math.pi * self._tremor_freq * t + self._tremor_phase
         pos = self._tremor_amp * np.sin(arg).sum(axis=1)
         vel = self._tremor_amp * (2.0 * math.pi * self._tremor_freq * np.cos(arg)).sum(axis=1)
         return pos, vel
 
-    def true_state(self, t):
+    def true_state(self, t: float) -> Tuple[Vector, Vector]:
         """Handle position (m) and velocity (m/s): intended motion + tremor + offset, no noise."""
         pos, vel = self.intended(t)
         tpos, tvel = self.tremor(t)
         return pos + tpos + self._offset, vel + tvel
 
-    def noise(self, t):
+    def noise(self, t: float) -> Vector:
         """Return the white sensor noise at ``t`` in metres (a function of seed and t)."""
         if self.config.noise_std == 0.0:
             return np.zeros(3)
@@ -238,11 +241,11 @@ class OperatorHand:
         rng = np.random.default_rng([self.config.seed, 0x5e45, key & 0xFFFFFFFF, key >> 32])
         return rng.normal(0.0, self.config.noise_std, size=3)
 
-    def sample(self, t):
+    def sample(self, t: float) -> Vector:
         """Measured handle position (m) at ``t`` (s): true state + sensor noise (shape (3,))."""
         return self.true_state(t)[0] + self.noise(t)
 
-    def sample_with_velocity(self, t):
+    def sample_with_velocity(self, t: float) -> Tuple[Vector, Vector]:
         """Measured position (m) and true velocity (m/s) at ``t``."""
         pos, vel = self.true_state(t)
         return pos + self.noise(t), vel

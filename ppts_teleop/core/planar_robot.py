@@ -6,8 +6,10 @@ g = 9.8 m/s^2 (point masses at the link ends, gravity in the plane of motion).
 """
 
 import math
+from typing import List, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
 from ppts_teleop.core.reference import Reference
@@ -17,6 +19,8 @@ __all__ = ['M1', 'M2', 'L1', 'L2', 'G', 'planar_model', 'closed_form', 'paper_re
            'paper_x1d', 'PaperDisturbance', 'paper_constraint', 'fig3_constraint',
            'teleop_constraint',
            'X1_0', 'X2_0', 'X1_0_FIG3']
+
+Vector = npt.NDArray[np.float64]
 
 M1 = 2.0  # kg
 M2 = 2.0  # kg
@@ -29,13 +33,15 @@ X2_0 = np.array([1.0, -1.0])       # rad/s
 X1_0_FIG3 = np.array([2.0, -1.0])  # rad, comparison of Fig. 3
 
 
-def planar_model():
+def planar_model() -> RobotModel:
     """Return the RobotModel of ``planar_2dof.urdf``, gravity -g along base y (in the plane)."""
     return RobotModel.from_urdf(urdf_path('planar_2dof'), gravity=[0.0, -G, 0.0])
 
 
-def closed_form(q, v):
+def closed_form(q: npt.ArrayLike, v: npt.ArrayLike) -> Tuple[Vector, Vector, Vector]:
     """(M, C, G) of eq. (42) at joint angles q (rad) and velocities v (rad/s)."""
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
     c2, s2 = math.cos(q[1]), math.sin(q[1])
     h = L1 * L2 * M2
     m11 = L1 * L1 * (M1 + M2) + L2 * L2 * M2 + 2.0 * h * c2  # eq. (42) M11
@@ -49,14 +55,14 @@ def closed_form(q, v):
     return M, C, np.array([g1, g2])
 
 
-def paper_reference(t):
+def paper_reference(t: float) -> Reference:
     """x1d = [3 sin(2t + pi/2) - 2, 2 sin(2t + pi/2) - 1.2] rad with its first two derivatives."""
     s, c = math.sin(2.0 * t + math.pi / 2), math.cos(2.0 * t + math.pi / 2)
     amp = np.array([3.0, 2.0])
     return Reference(amp * s + np.array([-2.0, -1.2]), 2.0 * amp * c, -4.0 * amp * s)
 
 
-def paper_x1d(ts):
+def paper_x1d(ts: npt.ArrayLike) -> Vector:
     """Vectorised x1d at an array of times ts (s): shape (len(ts), 2) (for the simulator)."""
     ph = 2.0 * np.asarray(ts, dtype=float)[:, None] + math.pi / 2
     return np.array([3.0, 2.0]) * np.sin(ph) + np.array([-2.0, -1.2])
@@ -71,7 +77,8 @@ class PaperDisturbance:
     deterministic function of the seed and the hold index, whatever order it is queried in.
     """
 
-    def __init__(self, seed=0, mean=5.0, variance=10.0, hold=1e-3, amplitude=10.0):
+    def __init__(self, seed: int = 0, mean: float = 5.0, variance: float = 10.0,
+                 hold: float = 1e-3, amplitude: float = 10.0):
         self.seed = seed
         self.mean = float(mean)
         self.std = math.sqrt(float(variance))
@@ -79,10 +86,10 @@ class PaperDisturbance:
         self.amplitude = float(amplitude)
         self._rng = np.random.default_rng(seed)
         self._w = np.empty((0, 2))
-        self._wl = []
+        self._wl: List[List[float]] = []
         self._n = 0
 
-    def _block(self, k):
+    def _block(self, k: int) -> Vector:
         while k >= len(self._w):
             more = self._rng.normal(self.mean, self.std, size=(max(4096, len(self._w)), 2))
             self._w = np.vstack([self._w, more])
@@ -90,11 +97,11 @@ class PaperDisturbance:
         self._n = len(self._wl)
         return self._w[k]
 
-    def __call__(self, t):
+    def __call__(self, t: float) -> Vector:
         """Return f(t) (N m) as a numpy array."""
         return np.array(self.pair(t))
 
-    def pair(self, t):
+    def pair(self, t: float) -> Tuple[float, float]:
         """Return f(t) (N m) as a tuple of two floats (fast path of the plant)."""
         k = int(t / self.hold + 1e-9) if t > 0.0 else 0
         if k >= self._n:
@@ -104,19 +111,19 @@ class PaperDisturbance:
                 self.amplitude * math.sin(10.0 * t) + w[1])
 
 
-def paper_constraint():
+def paper_constraint() -> BiasTransformation:
     """Return kc = 4.6 e^{-4.5t} + 1e-4, delta_kc = 0.4 e^{-4.5t} + 1e-4 (Section IV.A)."""
     return BiasTransformation.from_kc_delta(ExpDecay(4.6, 4.5, 1e-4),
                                             [ExpDecay(0.4, 4.5, 1e-4)] * 2)
 
 
-def fig3_constraint():
+def fig3_constraint() -> BiasTransformation:
     """Return kc = 3.6 e^{-4.7t} + 1e-4, delta_kc = 0.5 e^{-4t} + 1e-4 (Fig. 3)."""
     return BiasTransformation.from_kc_delta(ExpDecay(3.6, 4.7, 1e-4),
                                             [ExpDecay(0.5, 4.0, 1e-4)] * 2)
 
 
-def teleop_constraint(n=2):
+def teleop_constraint(n: int = 2) -> BiasTransformation:
     """Return kc = 4 e^{-4.6t} + 1e-3, delta_kc = 0.1 e^{-4.6t} + 1e-3 (Section IV.B)."""
     return BiasTransformation.from_kc_delta(ExpDecay(4.0, 4.6, 1e-3),
                                             [ExpDecay(0.1, 4.6, 1e-3)] * n)

@@ -3,6 +3,7 @@
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = ['Reference']
 
@@ -16,7 +17,7 @@ class Reference:
     ddx1d: np.ndarray
 
     @classmethod
-    def hold(cls, x1d):
+    def hold(cls, x1d: npt.ArrayLike) -> 'Reference':
         """Return a constant reference at x1d with zero velocity and acceleration."""
         x = np.asarray(x1d, dtype=float)
         return cls(x.copy(), np.zeros_like(x), np.zeros_like(x))

@@ -6,20 +6,24 @@ Equation of motion: M(q) v' + C(q, v) v + G(q) = tau (N m, rad, rad/s).
 
 from importlib import resources
 from pathlib import Path
+from typing import Any, List, Optional, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ppts_teleop.core.errors import ConfigError
 
 __all__ = ['RobotModel', 'urdf_path']
 
+Vector = npt.NDArray[np.float64]
 
-def _vec(x):
+
+def _vec(x: npt.ArrayLike) -> Vector:
     return np.asarray(x, dtype=float)
 
 
-def urdf_path(name):
+def urdf_path(name: str) -> str:
     """Path of a URDF shipped in ``ppts_teleop/urdf/`` (``name`` with or without .urdf)."""
     if not name.endswith('.urdf'):
         name = name + '.urdf'
@@ -32,7 +36,7 @@ def urdf_path(name):
 class RobotModel:
     """Pinocchio model and data of a fixed-base robot; methods take numpy arrays of length nq."""
 
-    def __init__(self, model, name=''):
+    def __init__(self, model: Any, name: str = ''):
         self.model = model
         self.data = model.createData()
         self.name = name or model.name
@@ -48,7 +52,8 @@ class RobotModel:
         self._zero = np.zeros(self.nv)
 
     @classmethod
-    def from_urdf(cls, path, gravity=None):
+    def from_urdf(cls, path: Union[str, Path],
+                  gravity: Optional[npt.ArrayLike] = None) -> 'RobotModel':
         """Load a URDF; ``gravity`` (m/s^2, 3-vector, base frame) overrides [0, 0, -9.81]."""
         try:
             model = pin.buildModelFromUrdf(str(path))
@@ -61,41 +66,42 @@ class RobotModel:
             model.gravity.linear = g
         return cls(model, Path(str(path)).stem)
 
-    def mass(self, q):
+    def mass(self, q: npt.ArrayLike) -> Vector:
         """Joint-space inertia matrix M(q) (kg m^2), symmetric."""
         M = pin.crba(self.model, self.data, _vec(q))
         return np.triu(M) + np.triu(M, 1).T
 
-    def coriolis(self, q, v):
+    def coriolis(self, q: npt.ArrayLike, v: npt.ArrayLike) -> Vector:
         """Coriolis/centrifugal matrix C(q, v) (Christoffel form, M' - 2C skew)."""
         return pin.computeCoriolisMatrix(self.model, self.data, _vec(q), _vec(v)).copy()
 
-    def gravity(self, q):
+    def gravity(self, q: npt.ArrayLike) -> Vector:
         """Gravity torque G(q) (N m)."""
         return pin.computeGeneralizedGravity(self.model, self.data, _vec(q)).copy()
 
-    def nle(self, q, v):
+    def nle(self, q: npt.ArrayLike, v: npt.ArrayLike) -> Vector:
         """C(q, v) v + G(q) (N m)."""
         return pin.nonLinearEffects(self.model, self.data, _vec(q), _vec(v)).copy()
 
-    def inverse_dynamics(self, q, v, a):
+    def inverse_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> Vector:
         """Return tau = M(q) a + C(q, v) v + G(q) (N m)."""
         return pin.rnea(self.model, self.data, _vec(q), _vec(v), _vec(a)).copy()
 
-    def forward_dynamics(self, q, v, tau):
+    def forward_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike,
+                         tau: npt.ArrayLike) -> Vector:
         """Return v' = M(q)^-1 (tau - C(q, v) v - G(q)) (rad/s^2)."""
         return pin.aba(self.model, self.data, _vec(q), _vec(v), _vec(tau)).copy()
 
-    def inertia_bounds(self, samples=64, seed=0):
+    def inertia_bounds(self, samples: int = 64, seed: int = 0) -> Tuple[float, float]:
         """Return (min, max) eigenvalue of M(q) over the joint range (sampled, seeded), kg m^2."""
         rng = np.random.default_rng(seed)
         lo = np.where(np.isfinite(self.lower_limit), self.lower_limit, -np.pi)
         hi = np.where(np.isfinite(self.upper_limit), self.upper_limit, np.pi)
         lo = np.maximum(lo, -np.pi)
         hi = np.minimum(hi, np.pi)
-        ev = []
+        eigenvalues: List[npt.NDArray[Any]] = []
         for _ in range(samples):
             q = rng.uniform(lo, hi)
-            ev.append(np.linalg.eigvalsh(self.mass(q)))
-        ev = np.array(ev)
+            eigenvalues.append(np.linalg.eigvalsh(self.mass(q)))
+        ev = np.array(eigenvalues)
         return float(ev.min()), float(ev.max())

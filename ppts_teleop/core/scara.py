@@ -15,8 +15,10 @@ the result says so, so that a node can warn.
 """
 from dataclasses import dataclass
 import math
+from typing import Any, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ppts_teleop.core.errors import ConfigError, DomainError
@@ -26,8 +28,10 @@ __all__ = ['URDF_NAME', 'TOOL_FRAME', 'IKResult', 'WorkspaceMap', 'Scara', 'defa
 URDF_NAME = 'scara_2dof.urdf'
 TOOL_FRAME = 'scara_tool'
 
+Vector = npt.NDArray[np.float64]
 
-def default_urdf_path():
+
+def default_urdf_path() -> str:
     """Path of the packaged SCARA URDF (``ppts_teleop/urdf/scara_2dof.urdf``)."""
     try:
         from ppts_teleop.core.robot_model import urdf_path
@@ -37,7 +41,7 @@ def default_urdf_path():
         return str(Path(__file__).resolve().parents[1] / 'urdf' / URDF_NAME)
 
 
-def _finite_vector(value, size, what):
+def _finite_vector(value: npt.ArrayLike, size: int, what: str) -> Vector:
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.size != size:
         raise DomainError(f'{what} must have {size} entries, got {arr.size}')
@@ -79,7 +83,7 @@ class WorkspaceMap:
     yaw: float = 0.0
     offset: tuple = (0.25, 0.0)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not math.isfinite(self.scale) or self.scale <= 0.0:
             raise ConfigError(f'workspace scale must be > 0, got {self.scale}')
         if not math.isfinite(self.yaw):
@@ -87,12 +91,12 @@ class WorkspaceMap:
         if len(self.offset) != 2 or not all(math.isfinite(float(v)) for v in self.offset):
             raise ConfigError(f'workspace offset must be two finite numbers, got {self.offset}')
 
-    def rotation(self):
+    def rotation(self) -> Vector:
         """Return the 2x2 rotation Rz(yaw)."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         return np.array([[c, -s], [s, c]])
 
-    def position(self, p_master):
+    def position(self, p_master: npt.ArrayLike) -> Vector:
         """Map a point of the master frame (2 or 3 entries, m) to base-frame x, y (m)."""
         p = np.asarray(p_master, dtype=float).reshape(-1)
         if p.size not in (2, 3):
@@ -101,7 +105,7 @@ class WorkspaceMap:
             raise DomainError(f'master position is not finite: {p.tolist()}')
         return np.asarray(self.offset, dtype=float) + self.scale * self.rotation() @ p[:2]
 
-    def velocity(self, v_master):
+    def velocity(self, v_master: npt.ArrayLike) -> Vector:
         """Map a linear master velocity, m/s, to base-frame vx, vy (m/s)."""
         v = np.asarray(v_master, dtype=float).reshape(-1)
         if v.size not in (2, 3) or not np.all(np.isfinite(v)):
@@ -117,7 +121,8 @@ class Scara:
     folded/joint-limit radius); ``elbow`` (+1 or -1) picks the sign of q2 of the analytic IK.
     """
 
-    def __init__(self, urdf=None, margin=0.01, elbow=1, tool_frame=TOOL_FRAME, model=None):
+    def __init__(self, urdf: Optional[str] = None, margin: float = 0.01, elbow: int = 1,
+                 tool_frame: str = TOOL_FRAME, model: Any = None):
         if elbow not in (1, -1):
             raise ConfigError(f'elbow must be +1 or -1, got {elbow}')
         if not math.isfinite(margin) or margin < 0.0:
@@ -149,24 +154,24 @@ class Scara:
             raise ConfigError(f'margin {margin} m leaves no usable workspace '
                               f'(r in [{self.r_min:.4f}, {self.r_max:.4f}] m)')
 
-    def oMtool(self, q):
+    def oMtool(self, q: npt.ArrayLike) -> Any:
         """Pose (pin.SE3) of the tool frame in the base frame at joint angles ``q`` (rad)."""
         q = _finite_vector(q, 2, 'joint position')
         pin.framesForwardKinematics(self.model, self.data, q)
         return pin.SE3(self.data.oMf[self.tool_id])
 
-    def fk(self, q):
+    def fk(self, q: npt.ArrayLike) -> Vector:
         """Planar tool position (x, y) in m at ``q`` (rad)."""
         return self.oMtool(q).translation[:2].copy()
 
-    def jacobian(self, q):
+    def jacobian(self, q: npt.ArrayLike) -> Vector:
         """2x2 planar position Jacobian d(x, y)/dq (m/rad), base-aligned frame."""
         q = _finite_vector(q, 2, 'joint position')
         J = pin.computeFrameJacobian(self.model, self.data, q, self.tool_id,
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         return J[:2, :2].copy()
 
-    def clamp_target(self, p):
+    def clamp_target(self, p: npt.ArrayLike) -> Tuple[Vector, str]:
         """Return ``(goal, reason)``: ``p`` (m) moved radially onto the usable annulus."""
         p = _finite_vector(p, 2, 'target position')
         d = p - self.base_xy
@@ -179,7 +184,7 @@ class Scara:
             return self.base_xy + d * (self.r_lo / r), 'radius_min'
         return p, ''
 
-    def analytic_ik(self, p, elbow=None):
+    def analytic_ik(self, p: npt.ArrayLike, elbow: Optional[int] = None) -> Vector:
         """Closed-form joint angles (rad) for a reachable planar point ``p`` (m)."""
         p = _finite_vector(p, 2, 'target position')
         elbow = self.elbow if elbow is None else elbow
@@ -191,7 +196,8 @@ class Scara:
         q1 = (q1 + math.pi) % (2.0 * math.pi) - math.pi
         return np.array([q1, q2])
 
-    def refine(self, q, goal, iters=10, damping=1e-6, tol=1e-12):
+    def refine(self, q: npt.ArrayLike, goal: npt.ArrayLike, iters: int = 10,
+               damping: float = 1e-6, tol: float = 1e-12) -> Vector:
         """
         Damped-least-squares refinement of ``q`` (rad) toward ``goal`` (m) within limits.
 
@@ -206,9 +212,9 @@ class Scara:
             J = self.jacobian(q)
             dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(2), err)
             q = np.clip(q + dq, self.lower, self.upper)
-        return q
+        return np.asarray(q, dtype=float)
 
-    def ik(self, p, elbow=None):
+    def ik(self, p: npt.ArrayLike, elbow: Optional[int] = None) -> IKResult:
         """
         Joint angles (rad) for the planar target ``p`` (m), clamped into the workspace.
 
@@ -227,12 +233,13 @@ class Scara:
         return IKResult(q=q, target=target, reached=reached, clamped=bool(reason), reason=reason,
                         residual=float(np.linalg.norm(reached - goal)))
 
-    def joint_velocity(self, q, v, damping=1e-10):
+    def joint_velocity(self, q: npt.ArrayLike, v: npt.ArrayLike,
+                       damping: float = 1e-10) -> Vector:
         """Joint velocity (rad/s) that moves the tool at planar velocity ``v`` (m/s) at ``q``."""
         v = _finite_vector(v, 2, 'tool velocity')
         J = self.jacobian(q)
         return J.T @ np.linalg.solve(J @ J.T + damping * np.eye(2), v)
 
-    def manipulability(self, q):
+    def manipulability(self, q: npt.ArrayLike) -> float:
         """|det J| (m^2), zero at the elbow singularities."""
         return float(abs(np.linalg.det(self.jacobian(q))))

@@ -24,6 +24,7 @@ delivered the messages that queued meanwhile; only the next evaluation can tell.
 from dataclasses import dataclass
 import enum
 import math
+from typing import Dict
 
 from ppts_teleop.core.errors import ConfigError
 
@@ -46,7 +47,7 @@ class WatchdogConfig:
     command_timeout: float = 0.25
     feedback_timeout: float = 0.02
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ('command_timeout', 'feedback_timeout'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -73,35 +74,35 @@ class WatchdogDecision:
 class Watchdog:
     """Pure state machine of the stale-data policy (module doc); feed it arrival times."""
 
-    def __init__(self, config):
+    def __init__(self, config: WatchdogConfig):
         self.config = config
         self.last_command = math.nan
         self.last_feedback = math.nan
         self.state = WatchdogState.WAITING
-        self.entered = dict.fromkeys(WatchdogState, 0)
+        self.entered: Dict[WatchdogState, int] = dict.fromkeys(WatchdogState, 0)
         self.zero_commands = 0
-        self._suspect = {'command': False, 'feedback': False}
+        self._suspect: Dict[str, bool] = {'command': False, 'feedback': False}
 
-    def command(self, t):
+    def command(self, t: float) -> None:
         """Record the arrival of a valid command sample at local time t (s)."""
         self.last_command = float(t)
         self._suspect['command'] = False
 
-    def feedback(self, t):
+    def feedback(self, t: float) -> None:
         """Record the arrival of a valid joint state at local time t (s)."""
         self.last_feedback = float(t)
         self._suspect['feedback'] = False
 
-    def _age(self, last, t):
+    def _age(self, last: float, t: float) -> float:
         return math.inf if math.isnan(last) else t - last
 
-    def _confirm(self, what, late):
+    def _confirm(self, what: str, late: bool) -> bool:
         # Stale only if it was already late at the previous evaluation (module doc).
         stale = late and (self._suspect[what] or self.state == WatchdogState.WAITING)
         self._suspect[what] = late
         return stale
 
-    def evaluate(self, t):
+    def evaluate(self, t: float) -> WatchdogDecision:
         """Decide what the control step at local time t (s) may do; updates the state."""
         cfg = self.config
         cmd_age = self._age(self.last_command, t)
