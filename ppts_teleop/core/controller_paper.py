@@ -44,16 +44,22 @@ R10 outside the barrier (|z1| >= kc) the EBLF and xi1 are undefined: tau is NaN 
 
 from dataclasses import dataclass
 import math
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
 from ppts_teleop.core.controller_practical import ControlStep
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.sigma import damped_reciprocal, Sigma
 
 __all__ = ['PaperConfig', 'PaperController', 'upsilon1_bar', 'Step1Signals', 'VARPI_GROUPS',
            'directional_derivative']
+
+# float, complex (complex step) or Decimal object arrays
+Array = npt.NDArray[Any]
 
 # Inputs of upsilon1_bar grouped by origin, for the breakdown of varpi2 (R4).
 VARPI_GROUPS = {
@@ -68,14 +74,14 @@ VARPI_GROUPS = {
 }
 
 
-def _decay(spec, name):
+def _decay(spec: Any, name: str) -> ExpDecay:
     try:
         return ExpDecay.from_any(spec)
     except ConfigError as exc:
         raise ConfigError(f'{name}: {exc}') from None
 
 
-def _triple(decay):
+def _triple(decay: ExpDecay) -> Tuple[float, float, float]:
     return (decay.amplitude, decay.rate, decay.floor)
 
 
@@ -111,7 +117,7 @@ class PaperConfig:
     varpi_includes_x2: bool = True
     complex_step: float = 1e-30
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         positive = ('T', 'a', 'b', 'alpha', 'eps1', 'eps2', 'sigma_a1', 'sigma_theta1',
                     'sigma_a2', 'sigma_theta2', 'iota1', 'iota2', 'iota_sigma', 'complex_step')
         for name in positive:
@@ -130,7 +136,7 @@ class PaperConfig:
         self.constraint()
 
     @classmethod
-    def from_dict(cls, d):
+    def from_dict(cls, d: Optional[Mapping[str, Any]]) -> 'PaperConfig':
         """Build from a mapping of field names (unknown keys are refused with ConfigError)."""
         d = dict(d or {})
         names = set(cls.__dataclass_fields__)
@@ -150,7 +156,7 @@ class PaperConfig:
                 d[key] = float(value)
         return cls(**d)
 
-    def constraint(self):
+    def constraint(self) -> BiasTransformation:
         """Return the BiasTransformation of kc and delta_kc (Remark 7)."""
         return BiasTransformation.from_kc_delta(_decay(self.kc, 'kc'),
                                                 [_decay(s, 'delta_kc') for s in self.delta_kc])
@@ -165,23 +171,25 @@ class Step1Signals:
     damped reciprocal of sigma) and the estimates a1_hat, theta1_hat (n x 2n).
     """
 
-    x1d: object
-    dx1d: object
-    delta: object
-    d_delta: object
-    kc: object
-    dkc: object
-    rho: object
-    sinv: object
-    a1_hat: object
-    theta1_hat: object
+    x1d: Any
+    dx1d: Any
+    delta: Any
+    d_delta: Any
+    kc: Any
+    dkc: Any
+    rho: Any
+    sinv: Any
+    a1_hat: Any
+    theta1_hat: Any
 
 
-def _sum(v):
+def _sum(v: Array) -> Any:
     return v.sum()
 
 
-def upsilon1_bar(x1, s, consts, sqrt, exp):
+def upsilon1_bar(x1: Array, s: Step1Signals, consts: Tuple[Any, Any, Any],
+                 sqrt: Callable[[Any], Any],
+                 exp: Callable[[Any], Any]) -> Tuple[Array, Dict[str, Any]]:
     """
     Auxiliary stabilising function of Step 1, eqs. (19)-(20) with readings R1, R3, R5.
 
@@ -211,15 +219,17 @@ def upsilon1_bar(x1, s, consts, sqrt, exp):
     return ubar, {'z1': z1, 'zz': zz, 'xi1': xi, 'psi1': psi1, 'upsilon1': ups1}
 
 
-def _csqrt(x):
+def _csqrt(x: Any) -> Any:
     return np.sqrt(x)
 
 
-def _cexp(x):
+def _cexp(x: Any) -> Any:
     return np.exp(x)
 
 
-def directional_derivative(values, rates, consts, h, keys=None):
+def directional_derivative(values: Mapping[str, Any], rates: Mapping[str, Any],
+                           consts: Tuple[Any, Any, Any], h: float,
+                           keys: Optional[Sequence[str]] = None) -> Array:
     """
     Return d upsilon1_bar / dt along ``rates`` of the inputs in ``keys`` (default: all).
 
@@ -243,7 +253,7 @@ class PaperController:
     domain.  Units: rad, rad/s, N m, s.
     """
 
-    def __init__(self, config=None):
+    def __init__(self, config: Union[PaperConfig, Mapping[str, Any], None] = None):
         if config is None:
             config = PaperConfig()
         elif isinstance(config, dict):
@@ -256,7 +266,7 @@ class PaperController:
         self.record_terms = False
         self.reset(0.0)
 
-    def reset(self, t0=0.0):
+    def reset(self, t0: float = 0.0) -> None:
         """Restart at time t0 (s): sigma from t0, estimates at their initial values (R8)."""
         c = self.config
         n = self.n
@@ -266,14 +276,14 @@ class PaperController:
         self.theta1_hat = np.zeros((n, 2 * n))
         self.a2_hat = float(c.a2_hat0)
         self.theta2_hat = np.zeros((n, 4 * n + 2 * n))
-        self._rates = None
-        self._t_prev = None
-        self.failure = None
-        self.last = {}
+        self._rates: Optional[Tuple[Any, ...]] = None
+        self._t_prev: Optional[float] = None
+        self.failure: Optional[Tuple[float, str]] = None
+        self.last: Dict[str, Any] = {}
 
-    def _integrate(self, t):
+    def _integrate(self, t: float) -> None:
         # R9: explicit Euler of eqs. (21), (38) over the elapsed sample
-        if self._rates is not None and t > self._t_prev:
+        if self._rates is not None and self._t_prev is not None and t > self._t_prev:
             h = t - self._t_prev
             a1d, th1d, a2d, th2d = self._rates
             self.a1_hat += h * a1d
@@ -282,7 +292,7 @@ class PaperController:
             self.theta2_hat = self.theta2_hat + h * th2d
         self._t_prev = t
 
-    def _time_signals(self, t):
+    def _time_signals(self, t: float) -> Tuple[float, float, float, float, float]:
         """sigma, rho, damped 1/sigma and their time derivatives (R2, R3)."""
         c = self.config
         sg = self.sigma.value(t)
@@ -295,7 +305,8 @@ class PaperController:
         drho = c.alpha * sd * sinv + abs(sd) * dsinv
         return sg, rho, drho, sinv, dsinv
 
-    def step(self, t, x1, x2, ref):
+    def step(self, t: float, x1: npt.ArrayLike, x2: npt.ArrayLike,
+             ref: Reference) -> ControlStep:
         """One controller sample at t (s) with measured x1 (rad), x2 (rad/s), reference ref."""
         t = float(t)
         x1 = np.asarray(x1, dtype=float)
@@ -311,7 +322,7 @@ class PaperController:
         z1 = e1 + delta
         nan = np.full(self.n, np.nan)
 
-        def out(tau):
+        def out(tau: Array) -> ControlStep:
             return ControlStep(tau=tau, z1=z1, e1=e1, e2=e2, kc=kc, delta_kc=delta, lower=lower,
                                upper=upper, rho=rho, sigma=sg)
 
