@@ -37,7 +37,7 @@ def _unannotated(node):
 
 
 def test_public_functions_of_core_have_type_hints():
-    """Each public function and method in ppts_teleop/core has hints on its arguments and return."""
+    """Each public function and method of ppts_teleop/core has hints on arguments and return."""
     findings = []
     for path in sorted(CORE.glob('*.py')):
         tree = ast.parse(path.read_text(), filename=str(path))
