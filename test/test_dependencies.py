@@ -1,4 +1,4 @@
-"""Every distribution the package imports is pinned in requirements.txt and declared in package.xml."""
+"""Each distribution the package imports is pinned (requirements.txt) and declared (package.xml)."""
 import ast
 import functools
 from importlib import metadata
@@ -67,7 +67,7 @@ def _imports(top):
 
 
 def _external(tops):
-    """Imported modules of ``tops`` that are neither the standard library nor local."""
+    """Map the imported modules of ``tops`` that are neither standard nor local to their files."""
     local = _local_modules()
     found = {}
     for top in tops:
@@ -94,7 +94,7 @@ def _pins():
         line = line.split('#', 1)[0].strip()
         if line:
             name, sep, version = line.partition('==')
-            assert sep and version, f'requirements.txt: {line!r} is not an exact pin (name==version)'
+            assert sep and version, f'requirements.txt: {line!r} is not name==version'
             pins[_normalize(name)] = version
     return pins
 
