@@ -1,4 +1,4 @@
-"""Each distribution the package imports is pinned (requirements.txt) and declared (package.xml)."""
+"""Each imported distribution is pinned (requirements.txt) and declared (package.xml)."""
 import ast
 import functools
 from importlib import metadata
