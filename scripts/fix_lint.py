@@ -2,19 +2,28 @@
 """
 Fix the mechanical findings of ament_flake8 and ament_pep257 in place.
 
-Two kinds are rewritten, both without changing what the code does:
+These kinds are rewritten, none changing what the code does:
 - D213 (ament_pep257): a multi-line docstring's summary moves to the line after the quotes.
 - I100/I101 (flake8-import-order, google style as ament_flake8 configures it): each run of
   module-level imports is sorted by the checker's own key, its groups (standard library,
   third party, ...) separated by one blank line, and the names of a 'from' import sorted.
   Comment lines directly above an import move with it.
+- Q000/Q003 (flake8-quotes): a one-line string in double quotes without a single quote in it
+  gets single quotes; one whose escaped single quotes could go gets double quotes.
+- C408 (flake8-comprehensions): dict(a=1, b=x) with keyword arguments only becomes
+  {'a': 1, 'b': x}; continuation lines aligned on the parenthesis move with it.
+- C420: {k: CONSTANT for k in xs} becomes dict.fromkeys(xs, CONSTANT) (an immutable constant).
+- C416: [x for x in xs] becomes list(xs), {x for x in xs} set(xs).
+A rewrite that would make a line longer than 99 characters is left alone.
 
 Usage: python scripts/fix_lint.py FILE.py ... ; then run ament_flake8 and ament_pep257 again:
-the remaining findings need a person (wording of a docstring, a literal for dict(), quotes).
+what remains needs a person (wording of a docstring, a shadowed builtin, imports after code).
 """
 import ast
+import io
 import os
 import sys
+import tokenize
 
 from flake8_import_order import ImportVisitor
 from flake8_import_order.styles import Google
@@ -147,6 +156,144 @@ def fix_imports(lines, here='.'):
     return changed
 
 
+def _char_col(line, byte_col):
+    return len(line.encode('utf-8')[:byte_col].decode('utf-8'))
+
+
+def _segment(lines, node):
+    """Return the source text of a node that spans one line."""
+    line = lines[node.lineno - 1]
+    return line[_char_col(line, node.col_offset):_char_col(line, node.end_col_offset)]
+
+
+def _c408(node, lines):
+    """Edits turning dict(k=v, ...) into {'k': v, ...}, or None when not applicable."""
+    if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            and node.func.id == 'dict' and not node.args
+            and all(k.arg is not None for k in node.keywords)):
+        return None
+    edits = []
+    for kw in node.keywords:
+        line = lines[kw.lineno - 1]
+        start = _char_col(line, kw.col_offset)
+        value_start = _char_col(lines[kw.value.lineno - 1], kw.value.col_offset)
+        if kw.value.lineno != kw.lineno:
+            return None
+        edits.append((kw.lineno, start, value_start, "'%s': " % kw.arg))
+    first = lines[node.lineno - 1]
+    open_col = _char_col(first, node.col_offset)
+    edits.append((node.lineno, open_col, open_col + len('dict('), '{'))
+    last = lines[node.end_lineno - 1]
+    close_col = _char_col(last, node.end_col_offset)
+    edits.append((node.end_lineno, close_col - 1, close_col, '}'))
+    return edits
+
+
+def _comprehension_edit(node, lines):
+    """Edit for C420 and C416 on a one-line comprehension, or None."""
+    if node.lineno != node.end_lineno or not isinstance(
+            node, (ast.DictComp, ast.ListComp, ast.SetComp)):
+        return None
+    if len(node.generators) != 1:
+        return None
+    gen = node.generators[0]
+    if gen.ifs or gen.is_async or not isinstance(gen.target, ast.Name):
+        return None
+    iterable = _segment(lines, gen.iter)
+    if isinstance(node, ast.DictComp):
+        immutable = (int, float, complex, str, bytes, bool, type(None))
+        if not (isinstance(node.key, ast.Name) and node.key.id == gen.target.id
+                and isinstance(node.value, ast.Constant)
+                and isinstance(node.value.value, immutable)):
+            return None
+        text = 'dict.fromkeys(%s, %s)' % (iterable, _segment(lines, node.value))
+    else:
+        if not (isinstance(node.elt, ast.Name) and node.elt.id == gen.target.id):
+            return None
+        text = '%s(%s)' % ('list' if isinstance(node, ast.ListComp) else 'set', iterable)
+    line = lines[node.lineno - 1]
+    return [(node.lineno, _char_col(line, node.col_offset),
+             _char_col(line, node.end_col_offset), text)]
+
+
+def _apply(lines, edits):
+    for lineno, start, end, text in sorted(edits, reverse=True):
+        line = lines[lineno - 1]
+        lines[lineno - 1] = line[:start] + text + line[end:]
+
+
+def _try_literal(node, lines):
+    """Return the lines with ``node`` rewritten, or None when it is not a finding to fix."""
+    edits = _c408(node, lines) or _comprehension_edit(node, lines)
+    if not edits:
+        return None
+    trial = list(lines)
+    _apply(trial, edits)
+    if isinstance(node, ast.Call) and node.end_lineno > node.lineno:
+        # continuation lines aligned just inside 'dict(' move to just inside '{'
+        inside = _char_col(lines[node.lineno - 1], node.col_offset) + len('dict(')
+        for k in range(node.lineno, node.end_lineno):
+            row = trial[k]
+            if len(row) - len(row.lstrip(' ')) == inside:
+                trial[k] = row[len('dict(') - 1:]
+    if any(len(trial[k].rstrip('\n')) > MAX_LINE for k in range(node.lineno - 1, node.end_lineno)):
+        return None
+    try:
+        ast.parse(''.join(trial))
+    except SyntaxError:
+        return None
+    return trial
+
+
+def fix_literals(lines):
+    """Rewrite C408, C420 and C416 findings one at a time (innermost last); return the count."""
+    count, rejected = 0, set()
+    while True:
+        tree = ast.parse(''.join(lines))
+        kinds = (ast.Call, ast.DictComp, ast.ListComp, ast.SetComp)
+        nodes = sorted((n for n in ast.walk(tree) if isinstance(n, kinds)),
+                       key=lambda n: (-n.lineno, -n.col_offset))
+        for node in nodes:
+            key = ast.dump(node)
+            if key in rejected:
+                continue
+            trial = _try_literal(node, lines)
+            if trial is None:
+                rejected.add(key)
+                continue
+            lines[:] = trial
+            count += 1
+            break
+        else:
+            return count
+
+
+def fix_quotes(lines):
+    """Rewrite Q000 and Q003 findings on one-line strings; return the count."""
+    source = ''.join(lines)
+    edits = []
+    for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+        if tok.type != tokenize.STRING or tok.start[0] != tok.end[0]:
+            continue
+        text = tok.string
+        prefix = text[:len(text) - len(text.lstrip('rRbBuUfF'))]
+        body = text[len(prefix):]
+        if body[:3] in ('"""', "'''") or len(body) < 2:
+            continue
+        inner = body[1:-1]
+        if body[0] == '"' and "'" not in inner and '\\"' not in inner:
+            new = prefix + "'" + inner + "'"                            # Q000
+        elif (body[0] == "'" and "\\'" in inner and '"' not in inner
+              and 'r' not in prefix.lower()):
+            new = prefix + '"' + inner.replace("\\'", "'") + '"'      # Q003
+        else:
+            continue
+        line = tok.start[0]
+        edits.append((line, tok.start[1], tok.end[1], new))
+    _apply(lines, edits)
+    return len(edits)
+
+
 class _Typed:
     def __init__(self, type_):
         self.type = type_
@@ -162,11 +309,13 @@ def main(paths):
         lines = ''.join(lines).splitlines(keepends=True)
         moved = fix_d213(lines)
         lines = ''.join(lines).splitlines(keepends=True)
+        literals = fix_literals(lines)
+        quotes = fix_quotes(lines)
         if lines != before:
             with open(path, 'w') as f:
                 f.writelines(lines)
-            print('%s: %d docstring(s), imports %s' % (
-                path, moved, 'sorted' if sorted_ else 'unchanged'))
+            print('%s: imports %s, %d docstring(s), %d literal(s), %d string(s)' % (
+                path, 'sorted' if sorted_ else 'unchanged', moved, literals, quotes))
 
 
 if __name__ == '__main__':
