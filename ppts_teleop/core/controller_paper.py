@@ -1,4 +1,5 @@
-"""Mode ``paper``: the adaptive backstepping PPTS controller exactly as printed (n = 2).
+"""
+Mode ``paper``: the adaptive backstepping PPTS controller exactly as printed (n = 2).
 
 Step 1 is eqs. (19)-(21), step n = 2 is eqs. (36)-(38) with the robust regressor of Section III.B,
 rho = a + |sigma'| / sigma (Theorem 1, eq. 3) and the damped reciprocals of Remark 5.  The printed
@@ -41,18 +42,24 @@ R10 outside the barrier (|z1| >= kc) the EBLF and xi1 are undefined: tau is NaN 
     says why, so the simulator stops with ``diverged_at``.
 """
 
-import math
 from dataclasses import dataclass
+import math
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
 from ppts_teleop.core.controller_practical import ControlStep
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.sigma import Sigma, damped_reciprocal
+from ppts_teleop.core.reference import Reference
+from ppts_teleop.core.sigma import damped_reciprocal, Sigma
 
 __all__ = ['PaperConfig', 'PaperController', 'upsilon1_bar', 'Step1Signals', 'VARPI_GROUPS',
            'directional_derivative']
+
+# float, complex (complex step) or Decimal object arrays
+Array = npt.NDArray[Any]
 
 # Inputs of upsilon1_bar grouped by origin, for the breakdown of varpi2 (R4).
 VARPI_GROUPS = {
@@ -67,20 +74,21 @@ VARPI_GROUPS = {
 }
 
 
-def _decay(spec, name):
+def _decay(spec: Any, name: str) -> ExpDecay:
     try:
         return ExpDecay.from_any(spec)
     except ConfigError as exc:
         raise ConfigError(f'{name}: {exc}') from None
 
 
-def _triple(decay):
+def _triple(decay: ExpDecay) -> Tuple[float, float, float]:
     return (decay.amplitude, decay.rate, decay.floor)
 
 
 @dataclass(frozen=True)
 class PaperConfig:
-    """Parameters of the printed controller; defaults are Section IV.A's (T = 0.6 s).
+    """
+    Parameters of the printed controller; defaults are Section IV.A's (T = 0.6 s).
 
     T (s), a (1/s), b, alpha (1/s) of Theorem 1; eps1, eps2 the smoothing constants of steps 1
     and 2; sigma_* the adaptation gains; a1_hat0, a2_hat0 initial gain estimates; iota1, iota2,
@@ -109,7 +117,7 @@ class PaperConfig:
     varpi_includes_x2: bool = True
     complex_step: float = 1e-30
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         positive = ('T', 'a', 'b', 'alpha', 'eps1', 'eps2', 'sigma_a1', 'sigma_theta1',
                     'sigma_a2', 'sigma_theta2', 'iota1', 'iota2', 'iota_sigma', 'complex_step')
         for name in positive:
@@ -128,7 +136,7 @@ class PaperConfig:
         self.constraint()
 
     @classmethod
-    def from_dict(cls, d):
+    def from_dict(cls, d: Optional[Mapping[str, Any]]) -> 'PaperConfig':
         """Build from a mapping of field names (unknown keys are refused with ConfigError)."""
         d = dict(d or {})
         names = set(cls.__dataclass_fields__)
@@ -148,7 +156,7 @@ class PaperConfig:
                 d[key] = float(value)
         return cls(**d)
 
-    def constraint(self):
+    def constraint(self) -> BiasTransformation:
         """Return the BiasTransformation of kc and delta_kc (Remark 7)."""
         return BiasTransformation.from_kc_delta(_decay(self.kc, 'kc'),
                                                 [_decay(s, 'delta_kc') for s in self.delta_kc])
@@ -156,30 +164,34 @@ class PaperConfig:
 
 @dataclass
 class Step1Signals:
-    """Known signals that upsilon1_bar depends on (any numeric type: float, complex, Decimal).
+    """
+    Known signals that upsilon1_bar depends on (any numeric type: float, complex, Decimal).
 
     x1d, dx1d (rad, rad/s), delta (delta_kc), d_delta (its rate), kc, dkc, rho (1/s), sinv (the
     damped reciprocal of sigma) and the estimates a1_hat, theta1_hat (n x 2n).
     """
 
-    x1d: object
-    dx1d: object
-    delta: object
-    d_delta: object
-    kc: object
-    dkc: object
-    rho: object
-    sinv: object
-    a1_hat: object
-    theta1_hat: object
+    x1d: Any
+    dx1d: Any
+    delta: Any
+    d_delta: Any
+    kc: Any
+    dkc: Any
+    rho: Any
+    sinv: Any
+    a1_hat: Any
+    theta1_hat: Any
 
 
-def _sum(v):
+def _sum(v: Array) -> Any:
     return v.sum()
 
 
-def upsilon1_bar(x1, s, consts, sqrt, exp):
-    """Auxiliary stabilising function of Step 1, eqs. (19)-(20) with readings R1, R3, R5.
+def upsilon1_bar(x1: Array, s: Step1Signals, consts: Tuple[Any, Any, Any],
+                 sqrt: Callable[[Any], Any],
+                 exp: Callable[[Any], Any]) -> Tuple[Array, Dict[str, Any]]:
+    """
+    Auxiliary stabilising function of Step 1, eqs. (19)-(20) with readings R1, R3, R5.
 
     Written on plain arithmetic so that it runs on float, complex (complex-step derivative) and
     Decimal object arrays (high-precision reference in the tests).  ``consts`` = (eps1, iota1, b)
@@ -207,16 +219,19 @@ def upsilon1_bar(x1, s, consts, sqrt, exp):
     return ubar, {'z1': z1, 'zz': zz, 'xi1': xi, 'psi1': psi1, 'upsilon1': ups1}
 
 
-def _csqrt(x):
+def _csqrt(x: Any) -> Any:
     return np.sqrt(x)
 
 
-def _cexp(x):
+def _cexp(x: Any) -> Any:
     return np.exp(x)
 
 
-def directional_derivative(values, rates, consts, h, keys=None):
-    """Return d upsilon1_bar / dt along ``rates`` of the inputs in ``keys`` (default: all).
+def directional_derivative(values: Mapping[str, Any], rates: Mapping[str, Any],
+                           consts: Tuple[Any, Any, Any], h: float,
+                           keys: Optional[Sequence[str]] = None) -> Array:
+    """
+    Return d upsilon1_bar / dt along ``rates`` of the inputs in ``keys`` (default: all).
 
     ``values`` and ``rates`` map the names of :data:`VARPI_GROUPS` ['all'] to floats or arrays;
     one complex-step evaluation with step h gives the derivative exactly up to round-off
@@ -230,14 +245,15 @@ def directional_derivative(values, rates, consts, h, keys=None):
 
 
 class PaperController:
-    """The printed controller (eqs. 19-21, 36-38), n = 2, same interface as the practical one.
+    """
+    The printed controller (eqs. 19-21, 36-38), n = 2, same interface as the practical one.
 
     ``step`` returns a ControlStep; ``last`` holds diagnostics of the latest call (xi1, |upsilon1|,
     |varpi2|, estimates and their rates); ``failure`` is None or (t, reason) once the law left its
     domain.  Units: rad, rad/s, N m, s.
     """
 
-    def __init__(self, config=None):
+    def __init__(self, config: Union[PaperConfig, Mapping[str, Any], None] = None):
         if config is None:
             config = PaperConfig()
         elif isinstance(config, dict):
@@ -250,7 +266,7 @@ class PaperController:
         self.record_terms = False
         self.reset(0.0)
 
-    def reset(self, t0=0.0):
+    def reset(self, t0: float = 0.0) -> None:
         """Restart at time t0 (s): sigma from t0, estimates at their initial values (R8)."""
         c = self.config
         n = self.n
@@ -260,14 +276,14 @@ class PaperController:
         self.theta1_hat = np.zeros((n, 2 * n))
         self.a2_hat = float(c.a2_hat0)
         self.theta2_hat = np.zeros((n, 4 * n + 2 * n))
-        self._rates = None
-        self._t_prev = None
-        self.failure = None
-        self.last = {}
+        self._rates: Optional[Tuple[Any, ...]] = None
+        self._t_prev: Optional[float] = None
+        self.failure: Optional[Tuple[float, str]] = None
+        self.last: Dict[str, Any] = {}
 
-    def _integrate(self, t):
+    def _integrate(self, t: float) -> None:
         # R9: explicit Euler of eqs. (21), (38) over the elapsed sample
-        if self._rates is not None and t > self._t_prev:
+        if self._rates is not None and self._t_prev is not None and t > self._t_prev:
             h = t - self._t_prev
             a1d, th1d, a2d, th2d = self._rates
             self.a1_hat += h * a1d
@@ -276,7 +292,7 @@ class PaperController:
             self.theta2_hat = self.theta2_hat + h * th2d
         self._t_prev = t
 
-    def _time_signals(self, t):
+    def _time_signals(self, t: float) -> Tuple[float, float, float, float, float]:
         """sigma, rho, damped 1/sigma and their time derivatives (R2, R3)."""
         c = self.config
         sg = self.sigma.value(t)
@@ -289,7 +305,8 @@ class PaperController:
         drho = c.alpha * sd * sinv + abs(sd) * dsinv
         return sg, rho, drho, sinv, dsinv
 
-    def step(self, t, x1, x2, ref):
+    def step(self, t: float, x1: npt.ArrayLike, x2: npt.ArrayLike,
+             ref: Reference) -> ControlStep:
         """One controller sample at t (s) with measured x1 (rad), x2 (rad/s), reference ref."""
         t = float(t)
         x1 = np.asarray(x1, dtype=float)
@@ -305,7 +322,7 @@ class PaperController:
         z1 = e1 + delta
         nan = np.full(self.n, np.nan)
 
-        def out(tau):
+        def out(tau: Array) -> ControlStep:
             return ControlStep(tau=tau, z1=z1, e1=e1, e2=e2, kc=kc, delta_kc=delta, lower=lower,
                                upper=upper, rho=rho, sigma=sg)
 
