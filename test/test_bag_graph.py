@@ -1,4 +1,5 @@
-"""Each shipped operator bag, played on bag time into the real node graph, against its references.
+"""
+Each shipped operator bag, played on bag time into the real node graph, against its references.
 
 The operator side (master, relay) runs on bag time (``use_sim_time`` with the player's /clock);
 the SCARA (remote_composed: controller with its plant in lockstep) runs in real time on its own
@@ -12,12 +13,14 @@ from pathlib import Path
 import time
 
 import harness
+
 import numpy as np
-import pytest
 
 from ppts_teleop.core.scara import Scara
 from ppts_teleop.tools.teleop_demo import BACKGROUND
 from ppts_teleop.tools.teleop_report import controller_table, last_summary, read_run
+
+import pytest
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
 SESSIONS = sorted(p.name for p in BAGS.iterdir() if (p / 'metadata.yaml').is_file())
@@ -39,7 +42,8 @@ def tool_paths(topics, T):
 
 
 def path_error(run, reference, same_place=5e-4):
-    """Largest tool distance (m) to the reference where both were asked for the same place.
+    """
+    Largest tool distance (m) to the reference where both were asked for the same place.
 
     Returns the error and the number of points compared.
     """

@@ -1,4 +1,5 @@
-"""The one closed loop: read -> update -> write -> advance, on a fixed control grid.
+"""
+The one closed loop: read -> update -> write -> advance, on a fixed control grid.
 
 As ros2_control's ``ros2_control_node`` runs ``read()``, ``update()``, ``write()`` every period,
 :class:`ClosedLoop` runs, per control period at time ``now``:
@@ -31,7 +32,8 @@ STOP = object()
 
 
 class ClosedLoop:
-    """read -> update -> write -> advance over ``hardware`` every ``period`` s (module doc).
+    """
+    read -> update -> write -> advance over ``hardware`` every ``period`` s (module doc).
 
     update(now, reading) -> command (N m), None (hold) or STOP. feedback_delay: periods between
     a reading and its delivery to update. prefill: deliver the first reading until the delayed
@@ -79,7 +81,8 @@ class ClosedLoop:
         return True
 
     def run_until(self, now):
-        """Run every period due by clock time ``now`` (s); return how many ran.
+        """
+        Run every period due by clock time ``now`` (s); return how many ran.
 
         The first call starts the grid at ``now`` with the hardware aligned to it (hardware
         time = loop time + ``clock_offset``); then each of ``observers`` is called with the

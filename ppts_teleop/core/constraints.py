@@ -1,4 +1,5 @@
-"""Time-varying output constraints: exponential decays and the bias transformation (Remark 7).
+"""
+Time-varying output constraints: exponential decays and the bias transformation (Remark 7).
 
 A constraint lower_j(t) < e1_j < upper_j(t) on the tracking error is mapped to a symmetric one on
 z1 = e1 + delta_kc: |z1_j| < kc_j with kc_j = (upper_j - lower_j)/2 and
@@ -7,8 +8,8 @@ For exponential kc and delta_kc the bounds and delta_kc are evaluated by a compi
 (``compiled``, default: see ``core.numerics``); the NumPy expressions are the reference.
 """
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -20,7 +21,8 @@ __all__ = ['ExpDecay', 'BiasTransformation']
 
 @dataclass(frozen=True)
 class ExpDecay:
-    """f(t) = amplitude * exp(-rate * t) + floor, with its first three time derivatives.
+    """
+    f(t) = amplitude * exp(-rate * t) + floor, with its first three time derivatives.
 
     Units: those of the constrained quantity (rad for joint errors); rate in 1/s.
     """
@@ -68,7 +70,7 @@ class ExpDecay:
         """Return d3f/dt3 (per s^3)."""
         return -self.rate ** 3 * self.amplitude * math.exp(-self.rate * t)
 
-    def all(self, t):
+    def all(self, t):  # noqa: A003 (the values of all orders at once)
         """Return (f, f', f'', f''') at t, sharing one exponential."""
         e = self.amplitude * math.exp(-self.rate * t)
         r = self.rate
@@ -95,7 +97,8 @@ class _Combo:
 
 
 class BiasTransformation:
-    """Bias state transformation of Remark 7: asymmetric bounds on e1 -> symmetric kc on z1.
+    """
+    Bias state transformation of Remark 7: asymmetric bounds on e1 -> symmetric kc on z1.
 
     Build with :meth:`from_kc_delta` (the paper's form: one kc(t), one delta_kc_j(t) per joint,
     bounds -kc - delta_kc_j < e1_j < kc - delta_kc_j) or :meth:`from_bounds` (user bounds per
@@ -280,7 +283,8 @@ def _exp_delta(t, amp, rate, floor):
 
 @kernel
 def _exp_bounds(ts, kc3, amp, rate, floor):
-    """(lower, upper) = (-kc - delta_kc, kc - delta_kc) at times ts (reference: bounds_many).
+    """
+    (lower, upper) = (-kc - delta_kc, kc - delta_kc) at times ts (reference: bounds_many).
 
     kc3 = (amplitude, rate, floor) of kc; amp, rate, floor those of delta_kc per joint.
     """

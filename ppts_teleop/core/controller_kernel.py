@@ -1,4 +1,5 @@
-"""Compiled step of the practical PPTS controller for 2 joints (numba, scalar code).
+"""
+Compiled step of the practical PPTS controller for 2 joints (numba, scalar code).
 
 The same arithmetic, in the same order, as the NumPy/pinocchio reference in
 ``controller_practical`` (``PracticalController.step`` with ``compiled=False``): predictor over
@@ -93,7 +94,8 @@ def _scale_into(v0, v1, b0, b1, l0, l1):
 
 @kernel
 def practical_step2(t, x1, x2, x1d, dx1d, ddx1d, s, p, out):
-    """One control period at t (s) from x1 (rad), x2 (rad/s) and the reference; updates s.
+    """
+    One control period at t (s) from x1 (rad), x2 (rad/s) and the reference; updates s.
 
     Writes out (N_OUT): tau, z1, e1, e2, delta_kc, lower, upper, z2, f_hat (two entries each),
     then kc, rho, sigma, xi1, k2, g1, iota1 and 1.0 if tau was clipped (else 0.0).

@@ -1,4 +1,5 @@
-"""The `practical` PPTS controller: the paper's structure, sampled, with named departures.
+"""
+The `practical` PPTS controller: the paper's structure, sampled, with named departures.
 
 Structure kept from the paper (Section III.A, n = 2 backstepping steps for a robot
 x1' = x2, M(x1) x2' + C x2 + G + f = u):
@@ -59,8 +60,8 @@ e1 -> -delta_kc, so |e1(T)| is about sqrt(n) delta_kc(T).
 """
 
 import cmath
-import math
 from dataclasses import dataclass, field, fields, replace
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -81,7 +82,8 @@ _S_MAX = 60.0   # cap of |z1|^2 / (kc^2 - |z1|^2) in exp() (xi1 <= ~1e26 / (1 - 
 
 @dataclass(frozen=True, slots=True)
 class ControlStep:
-    """One controller output: tau (N m) and the signals it was computed from.
+    """
+    One controller output: tau (N m) and the signals it was computed from.
 
     z1, e1 (rad), e2 (rad/s) vectors; kc (rad) scalar; delta_kc, lower, upper (rad) vectors;
     rho (1/s) and sigma scalars.  ``extra`` holds controller-specific diagnostics.
@@ -132,7 +134,8 @@ def _floats(value, n, name):
 
 @dataclass(frozen=True)
 class PracticalConfig:
-    """Parameters of :class:`PracticalController` (units in brackets).
+    """
+    Parameters of :class:`PracticalController` (units in brackets).
 
     Design (Theorem 1): T [s] settling time, eps [rad] radius on |z1| after T, a [1/s],
     alpha [1/s] (None: ln2/T), iota_sigma (damping of 1/sigma, Remark 5).
@@ -260,21 +263,22 @@ class PracticalConfig:
 
     @classmethod
     def planar_paper(cls, **overrides):
-        """Section IV.A planar robot: kc = 4.6 e^{-4.5t} + 1e-4, delta_kc = 0.4 e^{-4.5t} + 1e-4.
+        """
+        Section IV.A planar robot: kc = 4.6 e^{-4.5t} + 1e-4, delta_kc = 0.4 e^{-4.5t} + 1e-4.
 
         eps = 0.028 rad (the paper's sqrt(2b/alpha)), torque limit 3000 N m (the paper gives
         none; the constraint and initial state need about 2000 N m at t = 0.05 s).
         """
-        base = dict(T=1.0, eps=0.028, a=5.0, kc=(4.6, 4.5, 1e-4), delta_kc=((0.4, 4.5, 1e-4),),
-                    torque_limit=(3000.0,), dt=1e-3)
+        base = {'T': 1.0, 'eps': 0.028, 'a': 5.0, 'kc': (4.6, 4.5, 1e-4),
+                'delta_kc': ((0.4, 4.5, 1e-4),), 'torque_limit': (3000.0,), 'dt': 1e-3}
         base.update(overrides)
         return cls.from_dict(base)
 
     @classmethod
     def teleop_default(cls, **overrides):
         """Section IV.B: kc = 4 e^{-4.6t} + 1e-3, delta_kc = 0.1 e^{-4.6t} + 1e-3, T = 1 s."""
-        base = dict(T=1.0, eps=0.01, a=5.0, kc=(4.0, 4.6, 1e-3), delta_kc=((0.1, 4.6, 1e-3),),
-                    dt=1e-3, feedback_delay_steps=1)
+        base = {'T': 1.0, 'eps': 0.01, 'a': 5.0, 'kc': (4.0, 4.6, 1e-3),
+                'delta_kc': ((0.1, 4.6, 1e-3),), 'dt': 1e-3, 'feedback_delay_steps': 1}
         base.update(overrides)
         return cls.from_dict(base)
 
@@ -311,7 +315,8 @@ def _triple(x, name):
 
 
 class PracticalController:
-    """The practical PPTS controller (module doc); ``step`` once per control period.
+    """
+    The practical PPTS controller (module doc); ``step`` once per control period.
 
     ``model`` is a RobotModel (pinocchio); needed when ``model_based`` or the default torque
     limit or ``min_settling_time`` is used.  Raises InadmissibleSettlingTime if T is below
@@ -397,7 +402,8 @@ class PracticalController:
         return self.config.brake_share * spare / hi
 
     def min_settling_time(self, initial_error=None, initial_velocity=None):
-        """Smallest T (s) this sampled loop can honour from |z1(0)| = initial_error (rad).
+        """
+        Smallest T (s) this sampled loop can honour from |z1(0)| = initial_error (rad).
 
         T_min = (1 + d) dt + v0 / a_b + 2 sqrt(D / a_b) + ln(z_lin / eps)^+ / g1 + 4 / k2
         with D = |z1(0)| - eps + v0^2 / (2 a_b) (distance to the eps-ball, plus the overshoot of
@@ -420,7 +426,8 @@ class PracticalController:
         return t + 4.0 / k2
 
     def start_margin(self, x1, x2, ref, t0=None):
-        """Return (|z1(t0)|, outward speed v0, T_min) for a start from (x1, x2) at t0 (s).
+        """
+        Return (|z1(t0)|, outward speed v0, T_min) for a start from (x1, x2) at t0 (s).
 
         v0 = max(0, z1' . z1 / |z1|) (rad/s) is the speed away from the eps-ball.
         """
@@ -433,7 +440,8 @@ class PracticalController:
         return nz, v0, self.min_settling_time(nz, v0)
 
     def check_start(self, x1, x2, ref, t0=None):
-        """Refuse a start whose T is below the admissible settling time or outside kc(0).
+        """
+        Refuse a start whose T is below the admissible settling time or outside kc(0).
 
         Raises InadmissibleSettlingTime (a ConfigError) with the reason; returns T_min (s).
         """
@@ -497,7 +505,8 @@ class PracticalController:
 
     # ----------------------------------------------------------------- step 1
     def _gain1(self, zz, rho, b_s, kc, mu):
-        """Scalar gain g of upsilon1 = ... - g z1 from the eq. (20) terms (complex-safe).
+        """
+        Scalar gain g of upsilon1 = ... - g z1 from the eq. (20) terms (complex-safe).
 
         g = mu_c + N(|z1|^2, t) / w with N the eq. (20) numerators and w = |z1|^2 + iota1^2
         (Remark 5's damped reciprocal).  With ``gain_budget`` the threshold iota1 is chosen
@@ -638,7 +647,8 @@ class PracticalController:
                               'iota1': iota1, 'f_hat': f_hat})
 
     def applied(self, u):
-        """Tell the controller the command actually held (after the trigger), for the predictor.
+        """
+        Tell the controller the command actually held (after the trigger), for the predictor.
 
         Call once per step after ``step``; without it the predictor assumes tau was applied.
         """
@@ -653,7 +663,8 @@ class PracticalController:
             self._tau_hist[-1] = np.array(u, dtype=float)
 
     def _ups1_paper(self, z1, z1d, ff, ffd, g_c, xi1, zz_c, rho, update):
-        """Eq. (19) norm-matching virtual control with adaptive a1 hat (eq. 21), exact derivative.
+        """
+        Eq. (19) norm-matching virtual control with adaptive a1 hat (eq. 21), exact derivative.
 
         upsilon1 = -a1^2 |v|^2 z1 / sqrt(a1^2 |v|^2 |z1|^2 + eps1^2) with v the eq. (20) vector
         (theta1 psi1 = 0 for a robot: x1' = x2 has no disturbance).
@@ -674,7 +685,8 @@ class PracticalController:
         return nscale.real * z1, (nscale.imag / _H) * z1 + nscale.real * z1d
 
     def _step2_model(self, x1, x2, z1, z2, ups1_dot, xi1, k2, rho, linear):
-        """Certainty equivalence on M, C, G (departure 2) with the eq. (37) terms.
+        """
+        Certainty equivalence on M, C, G (departure 2) with the eq. (37) terms.
 
         ``linear``: z2 is inside the damped (linear) region |z2| <= 2 iota2; with
         ``conditional_adaptation`` the estimate f_hat is updated only there and only while tau
@@ -708,7 +720,8 @@ class PracticalController:
 
     @staticmethod
     def _scale_into(v, base, lim):
-        """Largest s in [0, 1] with |base + s v| <= lim per joint (0 if base alone exceeds it).
+        """
+        Largest s in [0, 1] with |base + s v| <= lim per joint (0 if base alone exceeds it).
 
         Direction-preserving torque limit: the acceleration demand is scaled as a whole, not
         clipped per joint, so that M^-1 (tau - base) keeps its direction (input scaling;
@@ -745,7 +758,8 @@ class PracticalController:
         return tau
 
     def _predict(self, x1, x2, commands, h):
-        """Integrate the nominal model from (x1, x2) over len(commands) holds of h seconds.
+        """
+        Integrate the nominal model from (x1, x2) over len(commands) holds of h seconds.
 
         Predictor feedback: the state now from a measurement ``delay`` samples old and the
         commands sent since.

@@ -1,4 +1,5 @@
-"""Deadline misses of a periodic loop: periods started more than half a period late.
+"""
+Deadline misses of a periodic loop: periods started more than half a period late.
 
 The model is the one of an rcl timer: periods are due on a grid of step ``period``; a late tick
 at ``now`` runs once and the timer then skips to the first grid point after ``now``. That tick

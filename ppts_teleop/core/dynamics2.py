@@ -1,4 +1,5 @@
-"""Closed-form dynamics of a 2-joint arm with parallel axes, and its compiled integrators.
+"""
+Closed-form dynamics of a 2-joint arm with parallel axes, and its compiled integrators.
 
 M(q) = A + B cos q2 + S sin q2 (2x2, depends on q2 only), C(q, v) v from the Christoffel
 symbols of that M, G(q) = g_a cos q1 + g_b sin q1 + (g_c cos + g_d sin)(q1 + q2) per joint:
@@ -166,7 +167,8 @@ def _rk4(k, q1, q2, v1, v2, u1, u2, dt, h):
 
 @kernel
 def rk4_run2(c, q, v, t, u, n_steps, mode, dist, table, q_out):
-    """RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
+    """
+    RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
 
     c = (k (17 constants), lim (2), dt): u (N m) is clipped to lim and held.  The disturbance
     f (N m) is held over each step at its midpoint tm: mode 0 none; mode 1

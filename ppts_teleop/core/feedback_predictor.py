@@ -1,4 +1,5 @@
-"""State prediction over a measured, variable feedback age (a predictor for the DDS hop).
+"""
+State prediction over a measured, variable feedback age (a predictor for the DDS hop).
 
 A joint state stamped ``s`` reaches the controller at ``t > s`` (transport, scheduling). The
 controller needs x(t), so the measured state is integrated from s to t with the nominal model
@@ -22,7 +23,8 @@ __all__ = ['FeedbackPredictor']
 
 
 class FeedbackPredictor:
-    """Predict (q, v) from a stamped state to the control time; see the module doc.
+    """
+    Predict (q, v) from a stamped state to the control time; see the module doc.
 
     ``max_step`` (s) is the largest integration step, ``max_age`` (s) bounds the horizon
     (older states are predicted over max_age only, and counted), ``command_delay`` (s) is the
@@ -56,7 +58,8 @@ class FeedbackPredictor:
         return q, v
 
     def predict(self, q, v, tau, stamp, t, commands=()):
-        """Return (q, v) at time t (s) from the state (q, v) measured at ``stamp`` (s).
+        """
+        Return (q, v) at time t (s) from the state (q, v) measured at ``stamp`` (s).
 
         ``tau`` (N m) is the torque the plant applied at ``stamp``; ``commands`` is a sequence of
         (send time s, torque N m) in time order: each is applied from its send time plus

@@ -1,4 +1,5 @@
-"""The master side's logic, without ROS: hand samples in, the fused command out at each tick.
+"""
+The master side's logic, without ROS: hand samples in, the fused command out at each tick.
 
 One :class:`MasterLoop` holds the two-hand Kalman fusion (:class:`~ppts_teleop.core.
 kalman_fusion.HandFusion`) and, per master period, turns its state into the command: the fused
@@ -42,7 +43,8 @@ class MasterLoop:
         return self.fusion.add(side, stamp, position)
 
     def tick(self, now):
-        """Return the command at ``now`` (s): (t_ref s, position m, velocity m/s), or None.
+        """
+        Return the command at ``now`` (s): (t_ref s, position m, velocity m/s), or None.
 
         None when no hand is active (both silent, or none yet). A clock that jumped back by
         more than 1 s (bag loop) resets the fusion. :attr:`active` says which hands count.

@@ -1,4 +1,5 @@
-"""Compiled numerics: the 2-joint hot paths as numba kernels, the NumPy code as the reference.
+"""
+Compiled numerics: the 2-joint hot paths as numba kernels, the NumPy code as the reference.
 
 Kernels are compiled in nopython mode and cached on disk (``cache=True``): beside the sources in
 ``__pycache__`` (a ``colcon build --symlink-install`` keeps the sources in the repository), or in
@@ -66,7 +67,8 @@ def kernel(fn):
 
 
 def warm_up():
-    """Compile (or load from the cache) every kernel with the argument types the core uses.
+    """
+    Compile (or load from the cache) every kernel with the argument types the core uses.
 
     Returns the wall time (s).  Runs a few steps of the planar and SCARA controllers, plants,
     predictor and reference generator.

@@ -104,7 +104,8 @@ class PaperDisturbance:
         return np.array(self.pair(t))
 
     def sinusoid_noise(self, t_end: float) -> Tuple[Vector, Vector, float, Vector]:
-        """Return (amplitude, frequency, hold, noise table) of f up to t_end (s), for the kernel.
+        """
+        Return (amplitude, frequency, hold, noise table) of f up to t_end (s), for the kernel.
 
         f_j(t) = amplitude_j sin(frequency_j t) + table[k, j] with k = int(t / hold + 1e-9).
         """

@@ -1,4 +1,5 @@
-"""Fixed-step RK4 plant with zero-order hold: M(q) v' + C(q, v) v + G(q) + f(t) = u (eq. 42 form).
+"""
+Fixed-step RK4 plant with zero-order hold: M(q) v' + C(q, v) v + G(q) + f(t) = u (eq. 42 form).
 
 ``disturbance(t)`` returns f (N m) and is evaluated once per plant step at its midpoint and held
 over the step (the same zero-order hold as the command).  ``effort_limit`` clips u (N m).

@@ -1,4 +1,5 @@
-"""Joint reference at the control rate from delayed, jittery joint-space command samples.
+"""
+Joint reference at the control rate from delayed, jittery joint-space command samples.
 
 The remote side receives command poses at about 100 Hz after a network delay with jitter. Each
 pose is turned into joint angles by IK (``ppts_teleop.core.scara``) and handed here as a sample
@@ -32,18 +33,20 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.numerics import kernel, use_compiled
 from ppts_teleop.core.reference import Reference
+
+from scipy.linalg import expm
 
 __all__ = ['ReferenceConfig', 'ReferenceGenerator']
 
 
 @dataclass(frozen=True)
 class ReferenceConfig:
-    """Settings of :class:`ReferenceGenerator`.
+    """
+    Settings of :class:`ReferenceGenerator`.
 
     ``dt`` control step (s); ``omega`` filter bandwidth (rad/s); ``v_max`` (rad/s) and ``a_max``
     (rad/s^2) bounds per joint; ``lead`` playback margin added to the minimum delay (s);
@@ -103,7 +106,7 @@ class ReferenceGenerator:
 
     @property
     def ready(self):
-        """True once a sample has arrived (the reference is defined)."""
+        """Tell whether a sample has arrived yet (the reference is defined)."""
         return self.state is not None
 
     @property
@@ -112,7 +115,8 @@ class ReferenceGenerator:
         return self._samples[-1][0] if self._samples else math.nan
 
     def add_sample(self, stamp, arrival, q):
-        """Accept the joint-space sample ``q`` (rad) stamped ``stamp`` and received at ``arrival``.
+        """
+        Accept the joint-space sample ``q`` (rad) stamped ``stamp`` and received at ``arrival``.
 
         Raises DomainError for non-finite values or a stamp not newer than the newest one (the
         sample is then counted and dropped).
@@ -140,7 +144,8 @@ class ReferenceGenerator:
         return t - self._min_delay - self.config.lead
 
     def _bracket(self, tp):
-        """Return (q0, q1, lam, stamp used) around stamp time tp: input q0 + lam (q1 - q0).
+        """
+        Return (q0, q1, lam, stamp used) around stamp time tp: input q0 + lam (q1 - q0).
 
         Outside the samples the nearest is held: q0 is q1 and lam = 0.
         """
@@ -168,7 +173,8 @@ class ReferenceGenerator:
         self.t = float(t)
 
     def step(self, t):
-        """Advance to local time t (s) in control steps; return the Reference at t.
+        """
+        Advance to local time t (s) in control steps; return the Reference at t.
 
         Before the first sample there is no reference: DomainError.
         """

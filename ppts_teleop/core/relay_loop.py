@@ -1,4 +1,5 @@
-"""The link's logic, without ROS: items in, the same items out ``delay`` seconds later.
+"""
+The link's logic, without ROS: items in, the same items out ``delay`` seconds later.
 
 One :class:`RelayLoop` holds the :class:`~ppts_teleop.core.delay_line.DelayLine` shared by all
 relayed topics (order kept within and across them), the reset on a clock that jumped back (bag
@@ -45,7 +46,8 @@ class RelayLoop:
         return line.push(now, (now, item)) and was_empty
 
     def pop_due(self, now):
-        """Return the (arrival s, item) pairs due at ``now`` (s), in order.
+        """
+        Return the (arrival s, item) pairs due at ``now`` (s), in order.
 
         A clock that jumped back by more than 1 ms empties the line first.
         """

@@ -1,4 +1,5 @@
-"""The remote side's logic, without ROS: command poses in, effort commands out, figures kept.
+"""
+The remote side's logic, without ROS: command poses in, effort commands out, figures kept.
 
 One :class:`RemoteLoop` holds the pipeline of the SCARA remote: workspace map (master -> robot
 base) -> IK (clamped into the usable annulus) -> reference generator sample, and per control
@@ -100,7 +101,8 @@ class PoseResult:
 
 @dataclass
 class Tick:
-    """One control period's outcome.
+    """
+    One control period's outcome.
 
     ``send_zero``: feedback went stale, publish one zero-effort command. ``started``: tracking
     started this period, with ``|z1(0)|`` (rad). ``step``/``u``/``fired``: the controller's output,
@@ -117,7 +119,7 @@ class Tick:
 
     @property
     def publish(self):
-        """True when an effort command is to be sent (some joint's trigger fired)."""
+        """Tell whether an effort command is to be sent (some joint's trigger fired)."""
         return self.fired is not None and bool(self.fired.any())
 
 
@@ -179,7 +181,8 @@ class RemoteLoop:
         return PoseResult(True, result.clamped, reason)
 
     def on_feedback(self, now, stamp, x1, x2, effort=None):
-        """Keep the newest joint state: position (rad), velocity (rad/s), applied effort (N m).
+        """
+        Keep the newest joint state: position (rad), velocity (rad/s), applied effort (N m).
 
         Returns False (and counts it) for a state that is not two finite values each.
         """
@@ -248,7 +251,8 @@ class RemoteLoop:
         return tick
 
     def _check_measured(self):
-        """Constraint and error figures of the measured state against the reference of its stamp.
+        """
+        Constraint and error figures of the measured state against the reference of its stamp.
 
         The joint state describes the plant at its stamp s, so it is compared with x1d(s) (the
         reference of the control period at or before s) and the bounds at s: what the plant

@@ -1,12 +1,13 @@
-"""The piecewise exponential function sigma(t) of eq. (2) and the PPTS design rule of Theorem 1.
+"""
+The piecewise exponential function sigma(t) of eq. (2) and the PPTS design rule of Theorem 1.
 
 Theorem 1: if V' <= -(a + |sigma'|/sigma) V + b/sigma + c with a > alpha, b > c, then
 V(t_T) <= b/alpha and V stays below b/alpha afterwards.  With V >= |z1|^2/2 this bounds
 |z1| <= eps = sqrt(2 b / alpha) from t_T = t0 + T on.
 """
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -18,7 +19,8 @@ LN2 = math.log(2.0)
 
 
 def damped_reciprocal(x, iota):
-    """Return x / (x*x + iota*iota), the damped reciprocal of Remark 5 (1/x for |x| >> iota).
+    """
+    Return x / (x*x + iota*iota), the damped reciprocal of Remark 5 (1/x for |x| >> iota).
 
     Works on floats and numpy arrays; ``iota`` > 0 keeps it finite at x = 0.
     """
@@ -27,7 +29,8 @@ def damped_reciprocal(x, iota):
 
 @dataclass(frozen=True)
 class Sigma:
-    """sigma(t) of eq. (2): exp(alpha (t_T - t)) - 1 before t_T, exp(alpha (t - t_T)) after.
+    """
+    sigma(t) of eq. (2): exp(alpha (t_T - t)) - 1 before t_T, exp(alpha (t - t_T)) after.
 
     T (s) is the settling time, alpha (1/s) in (0, ln2/T], t0 (s) the initial time.
     """
@@ -72,7 +75,8 @@ class Sigma:
 
 @dataclass(frozen=True)
 class PPTSDesign:
-    """Theorem 1 design: settling time T (s), radius eps on |z1|, gain a (1/s), alpha (1/s), b.
+    """
+    Theorem 1 design: settling time T (s), radius eps on |z1|, gain a (1/s), alpha (1/s), b.
 
     Build with :meth:`from_spec`; b = alpha eps^2 / 2 so that sqrt(2 b / alpha) = eps.
     """
@@ -85,7 +89,8 @@ class PPTSDesign:
 
     @classmethod
     def from_spec(cls, T, eps, a, alpha=None):
-        """Design from the user's T (s) and eps (|z1| radius); alpha defaults to ln2/T.
+        """
+        Design from the user's T (s) and eps (|z1| radius); alpha defaults to ln2/T.
 
         >>> d = PPTSDesign.from_spec(1.0, 0.028, 5.0)
         >>> round(d.alpha, 6), round(d.b, 9)
@@ -118,7 +123,8 @@ class PPTSDesign:
 
 
 def comparison_solution(design, V0, c=0.0, iota_sigma=0.0, t_end=None, dt=1e-5, t0=0.0):
-    """Integrate the comparison system V' = -rho V + b/sigma + c (for tests and docs).
+    """
+    Integrate the comparison system V' = -rho V + b/sigma + c (for tests and docs).
 
     Exact exponential integrator for the linear ODE with rho, b/sigma and c frozen at each step's
     midpoint (stable across the singularity of 1/sigma at t_T).  Returns (t, V) arrays.  With

@@ -1,4 +1,5 @@
-"""Simulated joint-effort hardware: the plant behind a read/write face, as ros2_control's.
+"""
+Simulated joint-effort hardware: the plant behind a read/write face, as ros2_control's.
 
 :class:`SimHardware` is what a ros2_control ``SystemInterface`` is to a controller manager: the
 loop :meth:`~SimHardware.write` s an effort command, lets the hardware :meth:`~SimHardware.advance`
@@ -51,7 +52,8 @@ class SeededDisturbance:
 
 @dataclass(frozen=True)
 class JointReading:
-    """One joint state: ``t`` (s, caller clock), ``q`` (rad), ``dq`` (rad/s), ``effort`` (N m).
+    """
+    One joint state: ``t`` (s, caller clock), ``q`` (rad), ``dq`` (rad/s), ``effort`` (N m).
 
     ``effort`` is the applied actuator torque (the held command clipped to the limits).
     """
@@ -63,7 +65,8 @@ class JointReading:
 
 
 class SimHardware:
-    """A :class:`Plant` driven by held effort commands (module docstring).
+    """
+    A :class:`Plant` driven by held effort commands (module docstring).
 
     plant: the Plant (its ``effort_limit`` clips commands, its ``disturbance`` adds f(t)).
     origin: caller time (s) of plant time 0, or None (set by the first advance).
@@ -87,7 +90,8 @@ class SimHardware:
 
     @classmethod
     def from_params(cls, model, p, origin=None):
-        """Build from the ``scara_sim`` parameter values ``p`` (dict) for RobotModel ``model``.
+        """
+        Build from the ``scara_sim`` parameter values ``p`` (dict) for RobotModel ``model``.
 
         Uses integration_step, effort_limit, initial_position/velocity, max_catch_up (when
         present) and the disturbance_* values.
@@ -106,7 +110,8 @@ class SimHardware:
 
     # ------------------------------------------------------------------------- write
     def write(self, effort, at=None):
-        """Hold the torque ``effort`` (N m) from caller time ``at`` on (None: at once).
+        """
+        Hold the torque ``effort`` (N m) from caller time ``at`` on (None: at once).
 
         Returns False (and counts it) for a command of the wrong length or with non-finite
         values; the previous command is then kept.
@@ -131,7 +136,8 @@ class SimHardware:
         self.origin = now - self.plant.t
 
     def advance(self, now, q_out=None):
-        """Integrate up to caller time ``now`` (s) in plant steps; return the number of steps.
+        """
+        Integrate up to caller time ``now`` (s) in plant steps; return the number of steps.
 
         Pending commands switch in at the plant step of their time. A backlog beyond
         ``max_catch_up`` is dropped (``late_ticks``, ``dropped_time``); a clock that jumped back

@@ -1,4 +1,5 @@
-"""Deterministic fixed-step closed loop: sampled controller, event trigger, RK4 plant.
+"""
+Deterministic fixed-step closed loop: sampled controller, event trigger, RK4 plant.
 
 Timeline of one controller sample k (t_k = t0 + k dt_control): the controller sees the state
 measured ``feedback_delay_steps`` samples earlier, returns tau; the trigger (if any) turns it into
@@ -8,8 +9,8 @@ The loop is :class:`~ppts_teleop.core.closed_loop.ClosedLoop` over a :class:`~pp
 sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 """
 
-import math
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
@@ -22,7 +23,8 @@ __all__ = ['SimResult', 'simulate']
 
 @dataclass
 class SimResult:
-    """Per-controller-step records (arrays, first axis = step) and per-plant-step constraint check.
+    """
+    Per-controller-step records (arrays, first axis = step) and per-plant-step constraint check.
 
     t (s), x1 (rad), x2 (rad/s), e1, e2, z1, kc, delta_kc, lower, upper, rho, sigma, tau (N m,
     controller output), u (N m, held command), fired (bool per channel).  ``violations`` counts
@@ -85,7 +87,8 @@ def _attr(step, name, default):
 def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_control=1e-3,
              constraint=None, feedback_delay_steps=0, t0=None, torque_abort=1e9,
              on_step=None, x1d_fn=None):
-    """Run the closed loop from the plant's current state and time to t_end (s).
+    """
+    Run the closed loop from the plant's current state and time to t_end (s).
 
     controller: ``.reset(t0)``, ``.step(t, x1, x2, ref) -> ControlStep`` (needs ``.tau``; other
     fields recorded when present).  plant: a Plant or a SimHardware around one.

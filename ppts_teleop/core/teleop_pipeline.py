@@ -1,4 +1,5 @@
-"""Deterministic replay: operator samples through fusion, delay, IK, controller and plant, no DDS.
+"""
+Deterministic replay: operator samples through fusion, delay, IK, controller and plant, no DDS.
 
 :class:`TeleopPipeline` advances the whole teleoperation chain in fixed control steps on bag time,
 with the nodes' own core classes: hand samples enter the master's :class:`~ppts_teleop.core.
@@ -62,7 +63,8 @@ class ReplayResult:
 
 
 class TeleopPipeline:
-    """Master, relay, remote and plant parameter dicts (as the nodes' params files give them).
+    """
+    Master, relay, remote and plant parameter dicts (as the nodes' params files give them).
 
     The master, relay and remote run as :class:`MasterLoop`, :class:`RelayLoop` and
     :class:`RemoteLoop` (the nodes' own core), the plant as :class:`SimHardware` (disturbance
@@ -120,7 +122,8 @@ class TeleopPipeline:
         return command
 
     def run(self, samples, t_end=None):
-        """Drive ``samples`` (HandSample, any order) through the chain; return a ReplayResult.
+        """
+        Drive ``samples`` (HandSample, any order) through the chain; return a ReplayResult.
 
         Time 0 is the first sample's arrival; the run ends ``t_end`` s later (default: the last
         arrival plus the link delay plus one second).

@@ -1,4 +1,5 @@
-"""The trigger choice of the remote: ``periodic``, ``static`` (eq. 10) or ``dynamic`` (Girard).
+"""
+The trigger choice of the remote: ``periodic``, ``static`` (eq. 10) or ``dynamic`` (Girard).
 
 ``periodic`` sends every sample (eq. 10 with beta = gamma = 0: |tau - u| >= 0 always holds);
 ``static`` is the paper's relative threshold (:class:`EventTrigger`, eqs. 9-11); ``dynamic`` adds
@@ -15,7 +16,8 @@ TRIGGER_KINDS = ('periodic', 'static', 'dynamic')
 
 
 def make_trigger(kind, beta, gamma, lam=None, theta=None, eta_max=None, n=None, dt=None):
-    """Build the trigger ``kind`` (one of TRIGGER_KINDS).
+    """
+    Build the trigger ``kind`` (one of TRIGGER_KINDS).
 
     beta, gamma (N m) of eq. 10; lam (1/s), theta (s), eta_max (N m s) of the dynamic rule
     (used by ``dynamic`` only); dt (s) the nominal sample period; n the channel count.

@@ -1,4 +1,5 @@
-"""Dynamic event trigger: Girard's internal variable eta on top of the static rule of eq. (10).
+"""
+Dynamic event trigger: Girard's internal variable eta on top of the static rule of eq. (10).
 
 A. Girard, "Dynamic triggering mechanisms for event-triggered control", IEEE Trans. Automatic
 Control 60(7):1992-1997, 2015, eqs. (9)-(10): with the static margin of the held command u_j
@@ -29,7 +30,8 @@ __all__ = ['DynamicEventTrigger']
 
 
 class DynamicEventTrigger(EventTrigger):
-    """Girard's dynamic trigger per channel; lam (1/s), theta (s), eta_max (N m s) per channel.
+    """
+    Girard's dynamic trigger per channel; lam (1/s), theta (s), eta_max (N m s) per channel.
 
     ``dt`` (s), the nominal sample period, is used to check theta >= (exp(lam dt) - 1)/lam, the
     condition for eta >= 0 in the sampled form. ``eta0`` (N m s) is eta after a reset.

@@ -1,4 +1,5 @@
-"""Relative-threshold event trigger of eqs. (9)-(10) with zero-order hold.
+"""
+Relative-threshold event trigger of eqs. (9)-(10) with zero-order hold.
 
 Per channel j the held command u_j is replaced by tau_j(t) when
 |tau_j(t) - u_j(t)| >= beta_j |u_j(t)| + gamma_j (eq. 10); between events u_j is held (eq. 9), so
@@ -13,7 +14,8 @@ __all__ = ['EventTrigger']
 
 
 class EventTrigger:
-    """Event trigger on the control channels; beta (dimensionless) and gamma (N m) per channel.
+    """
+    Event trigger on the control channels; beta (dimensionless) and gamma (N m) per channel.
 
     ``update(t, tau)`` is called once per controller sample and returns (u, fired).  The first
     call always fires on every channel.  Scalar beta/gamma broadcast to every channel; with

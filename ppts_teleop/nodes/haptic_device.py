@@ -1,4 +1,5 @@
-"""One Omega.7 haptic device held by a simulated operator hand (paper Section IV.B).
+"""
+One Omega.7 haptic device held by a simulated operator hand (paper Section IV.B).
 
 Publishes ``haptic/<side>/pose`` (geometry_msgs/PoseStamped, sensor-data QoS, positions in metres
 in the device frame ``haptic_<side>``, identity orientation) at ``rate`` Hz. Each sample is the
@@ -18,12 +19,13 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 
 from ppts_teleop.core.operator import OperatorConfig, OperatorHand, PLANES
-from ppts_teleop.nodes.params import declare_params, finite_list, positive, Param
+from ppts_teleop.nodes.params import declare_params, finite_list, Param, positive
 from ppts_teleop.nodes.runtime import exit_with, run_node
+
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 
 
 def _windows(value):

@@ -1,4 +1,5 @@
-"""Master side: fuse both hands with the Kalman filter and command the remote at 100 Hz.
+"""
+Master side: fuse both hands with the Kalman filter and command the remote at 100 Hz.
 
 Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS) and fuses
 them with :class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp.
@@ -18,17 +19,18 @@ import functools
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.nodes.params import declare_params, finite_list, Param, positive
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+
 
 PARAMS = [
-    Param('rate', 100.0, 'command rate (Hz), the paper\'s control frequency', lo=0.0, hi=1000.0,
+    Param('rate', 100.0, "command rate (Hz), the paper's control frequency", lo=0.0, hi=1000.0,
           check=positive('rate'), read_only=True),
     Param('hand_timeout', 0.25, 'a hand silent for longer is dropped (s)', lo=0.0, hi=10.0,
           check=positive('hand_timeout'), read_only=True),
@@ -131,7 +133,7 @@ class Master(Node):
         for side in SIDES:
             if side in self.active and side not in active:
                 self.hand_dropouts += 1
-                others = [s for s in active]
+                others = list(active)
                 log.warning(f'{side} hand silent for > {self.fusion.config.hand_timeout} s: '
                             f'dropped' + (f', carrying on with {others[0]}' if others else ''))
             elif side not in self.active and side in active and self.commanding:

@@ -3,16 +3,17 @@ from dataclasses import dataclass
 import math
 from typing import Any, Callable, Optional, Sequence
 
+from ppts_teleop.core.errors import ConfigError
+
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from ppts_teleop.core.errors import ConfigError
-
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter: default, description, inclusive range or choices, and an extra check.
+    """
+    One parameter: default, description, inclusive range or choices, and an extra check.
 
     ``check(value)`` returns an error message, or None when the value is fine.
     """
@@ -82,7 +83,8 @@ def positive(name):
 
 
 def declare_params(node, specs, cross_check=None):
-    """Declare ``specs`` on ``node``, validate them, and refuse invalid later sets with a reason.
+    """
+    Declare ``specs`` on ``node``, validate them, and refuse invalid later sets with a reason.
 
     ``cross_check(values: dict)`` may return a message for an invalid combination. Returns the
     values as a dict. Raises ConfigError at start for an invalid value.

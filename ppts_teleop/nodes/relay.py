@@ -1,4 +1,5 @@
-"""The communication channel: delay every message by ``delay`` seconds (paper: 0.5 s latency).
+"""
+The communication channel: delay every message by ``delay`` seconds (paper: 0.5 s latency).
 
 Each topic of ``input_topics`` is subscribed as serialized bytes (``raw=True``) and republished
 unchanged on the matching ``output_topics`` entry ``delay`` seconds later, on the node's clock
@@ -25,23 +26,25 @@ import struct
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
+
+from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
+from ppts_teleop.nodes.params import declare_params, Param
+from ppts_teleop.nodes.runtime import exit_with, run_node
+
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from std_msgs.msg import Float64
 
-from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
-from ppts_teleop.nodes.params import Param, declare_params
-from ppts_teleop.nodes.runtime import exit_with, run_node
-
 _STAMP_LE = struct.Struct('<iI')   # builtin_interfaces/Time (sec, nanosec) in CDR
 _STAMP_BE = struct.Struct('>iI')
 
 
 def header_stamp(data):
-    """Return header.stamp (s) of a serialized message whose first field is a Header, or None.
+    """
+    Return header.stamp (s) of a serialized message whose first field is a Header, or None.
 
     CDR: 4 bytes of encapsulation (byte 1 odd: little endian), then the Header's stamp. None
     for data too short to hold one.
@@ -112,7 +115,7 @@ def _cross(values):
 
 
 PARAMS = [
-    Param('delay', 0.5, 'added latency (s), the paper\'s 0.5 s', lo=0.0, hi=60.0),
+    Param('delay', 0.5, "added latency (s), the paper's 0.5 s", lo=0.0, hi=60.0),
     Param('input_topics', ['master/command_pose', 'master/command_twist'],
           'topics to delay', check=_topics('input_topics'), read_only=True),
     Param('output_topics', ['delayed/command_pose', 'delayed/command_twist'],

@@ -1,4 +1,5 @@
-"""Remote side: delayed Cartesian commands -> joint reference -> PPTS controller -> event trigger.
+"""
+Remote side: delayed Cartesian commands -> joint reference -> PPTS controller -> event trigger.
 
 Inputs: ``delayed/command_pose`` (geometry_msgs/PoseStamped in the master frame, header.stamp =
 the device sample time), ``joint_states`` (sensor_msgs/JointState of the SCARA).
@@ -19,10 +20,6 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
@@ -30,6 +27,11 @@ from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
 from ppts_teleop.nodes.runtime import exit_with, run_node
+
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catches up

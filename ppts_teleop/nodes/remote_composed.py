@@ -1,4 +1,5 @@
-"""The remote controller and the simulated SCARA in one process, the hardware shared in memory.
+"""
+The remote controller and the simulated SCARA in one process, the hardware shared in memory.
 
 As ros2_control runs a controller and its hardware component in one process: the ``scara_sim``
 node builds the :class:`~ppts_teleop.core.sim_hardware.SimHardware` from its parameters and the

@@ -1,4 +1,5 @@
-"""Process entry points for nodes: one executor, clean stops, optional CPU scheduling.
+"""
+Process entry points for nodes: one executor, clean stops, optional CPU scheduling.
 
 Every executable spins its nodes here. The executor is rclpy's ``EventsExecutor`` (half or less
 of the CPU of ``SingleThreadedExecutor`` per message, docs/performance.md); the environment
@@ -20,14 +21,14 @@ import os
 import signal
 import sys
 
+from ppts_teleop.core.errors import ConfigError
+
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
-
-from ppts_teleop.core.errors import ConfigError
 
 EXECUTORS = ('events', 'single', 'multi')
 EXECUTOR_ENV = 'PPTS_EXECUTOR'
@@ -56,7 +57,8 @@ def make_executor(kind):
 
 
 class _StopFlag:
-    """SIGINT/SIGTERM handler: the first signal asks for a stop, later ones are ignored.
+    """
+    SIGINT/SIGTERM handler: the first signal asks for a stop, later ones are ignored.
 
     Before the spin loop runs (nodes still being built) the first signal raises
     KeyboardInterrupt, so that a slow constructor is interrupted too.
@@ -157,7 +159,8 @@ def _schedule(nodes):
 
 
 def run_nodes(factories, args=None, multithreaded=False):
-    """Create nodes from ``factories``, spin them in one executor until SIGINT/SIGTERM.
+    """
+    Create nodes from ``factories``, spin them in one executor until SIGINT/SIGTERM.
 
     Returns the exit status: 0 after a signal, 2 when a node refuses its parameters (reason
     printed).

@@ -1,4 +1,5 @@
-"""Simulated 2-DoF SCARA: pinocchio forward dynamics (RK4) under a zero-order-held effort command.
+"""
+Simulated 2-DoF SCARA: pinocchio forward dynamics (RK4) under a zero-order-held effort command.
 
 Subscribes ``effort_controller/commands`` (std_msgs/Float64MultiArray, one torque per joint in
 N m; wrong length or non-finite commands are rejected and counted, the previous command is
@@ -16,15 +17,16 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-from rclpy.node import Node
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.sim_hardware import SimHardware
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
 from ppts_teleop.nodes.runtime import exit_with, run_node
+
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 
@@ -73,7 +75,8 @@ def _cross_check(values):
 
 
 class ScaraSim(Node):
-    """ROS face of a :class:`SimHardware`: effort commands in, joint_states out (module doc).
+    """
+    ROS face of a :class:`SimHardware`: effort commands in, joint_states out (module doc).
 
     driven: the hardware is advanced by a composed remote's closed loop (remote_composed),
     which has :meth:`publish_state` publish the state of its last period after each of its

@@ -1,4 +1,5 @@
-"""Benchmark of the practical PPTS controller and the closed-loop simulator (prints figures).
+"""
+Benchmark of the practical PPTS controller and the closed-loop simulator (prints figures).
 
 Section IV.A run (planar robot, plant RK4 at 1e-4 s, controller at 1 kHz, paper trigger), on
 the compiled numerics and on the NumPy reference (``core.numerics``):
@@ -20,8 +21,8 @@ import numpy as np
 
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.numerics import forced
-from ppts_teleop.core.planar_robot import (PaperDisturbance, X1_0, X2_0, paper_reference,
-                                           paper_x1d, planar_model)
+from ppts_teleop.core.planar_robot import (paper_reference, paper_x1d, PaperDisturbance,
+                                           planar_model, X1_0, X2_0)
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.simulator import simulate
 from ppts_teleop.core.trigger import EventTrigger

@@ -1,4 +1,5 @@
-"""Benchmark of the master side: relay delay error at 100 Hz and CPU of the three processes.
+"""
+Benchmark of the master side: relay delay error at 100 Hz and CPU of the three processes.
 
 Starts ``haptic_device`` (left and right), ``master`` and ``relay`` with their installed params
 files (default rates: 200 Hz devices, 100 Hz master, 0.5 s relay), listens in this process to

@@ -1,4 +1,5 @@
-"""Benchmark of the remote side: CPU share, loop jitter and the cost of the DDS hop.
+"""
+Benchmark of the remote side: CPU share, loop jitter and the cost of the DDS hop.
 
 Runs the installed ``remote`` and ``scara_sim`` executables at their default rates, first as two
 processes (joint_states and effort commands cross DDS between processes), then composed in one

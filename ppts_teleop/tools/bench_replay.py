@@ -1,4 +1,5 @@
-"""Benchmark: deterministic replay speed (simulated seconds per wall and per CPU second).
+"""
+Benchmark: deterministic replay speed (simulated seconds per wall and per CPU second).
 
 The shipped ``circle_steady`` bag through the core pipeline, on the compiled numerics and on the
 NumPy reference (``core.numerics``), and where the compiled replay spends its time: the share of

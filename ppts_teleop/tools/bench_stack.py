@@ -1,4 +1,5 @@
-"""Benchmark: CPU of each process of the whole stack at default rates, as in ``make demo``.
+"""
+Benchmark: CPU of each process of the whole stack at default rates, as in ``make demo``.
 
 For each layout (``separate``: remote and scara_sim over DDS; ``composed``: remote_composed),
 each executor (``events``, ``single``) and with SCHED_FIFO for the timed path or without
@@ -93,7 +94,8 @@ def measure(layout='separate', executor='events', duration=8.0, warmup=6.0,
 
 
 def run(duration=8.0, warmup=6.0, configs=CONFIGS):
-    """Measure every (layout, executor, FIFO priority) of ``configs``.
+    """
+    Measure every (layout, executor, FIFO priority) of ``configs``.
 
     Returns {'layout/executor/rtN': figures}.
     """

@@ -1,4 +1,5 @@
-"""``paper_results --out DIR``: Section IV.A of the paper re-run for Table I and Figs. 1-3.
+"""
+``paper_results --out DIR``: Section IV.A of the paper re-run for Table I and Figs. 1-3.
 
 Runs the 2-DoF planar robot (eq. 42, plant RK4 at 1e-4 s, controller at 1 kHz, the paper's seeded
 disturbance) for mode ``paper`` (the printed law, paper trigger beta = 0.4, gamma = 50 N m) and
@@ -78,7 +79,8 @@ def parse_args(argv):
 # ----------------------------------------------------------------------------- controllers
 
 def practical_controller(T, constraint, model, torque_limit=None, budgets=None):
-    """Build the practical controller (default config) for settling time T and a constraint.
+    """
+    Build the practical controller (default config) for settling time T and a constraint.
 
     The default config refuses T below its ``min_settling_time`` (about 1.45 s on this robot
     from |z1(0)| <= kc(0)); Table I asks for 0.6 and 1.0 s, so the check is switched off here and
@@ -134,7 +136,8 @@ class Run:
 def run_case(mode, T, t_end, seed, model, constraint=PAPER_CONSTRAINT, x1_0=pr.X1_0,
              x2_0=pr.X2_0, trigger=(BETA, GAMMA), dt_control=DT_CONTROL, dt_plant=DT_PLANT,
              torque_limit=None, budgets=None):
-    """Simulate ``mode`` ('paper', 'practical' or 'comparison') from (x1_0, x2_0) to t_end (s).
+    """
+    Simulate ``mode`` ('paper', 'practical' or 'comparison') from (x1_0, x2_0) to t_end (s).
 
     trigger: (beta, gamma N m) of the event trigger, a dict of :func:`make_trigger` arguments
     (with ``kind``), or None for an update every sample; torque_limit (N m): that of the
@@ -226,7 +229,8 @@ def case_metrics(run, after):
 
 
 def link_metrics(run):
-    """Return what the link carries: command share, inter-event times, bytes/s; and the margin.
+    """
+    Return what the link carries: command share, inter-event times, bytes/s; and the margin.
 
     A command message (all channels) is sent on every period on which some channel fired;
     bytes are the CDR payload of ``effort_controller/commands`` (COMMAND_BYTES each).
@@ -250,7 +254,8 @@ def link_metrics(run):
 
 
 def trigger_comparison(T_values, after, seed, model):
-    """Periodic, static (paper's and practical's) and dynamic triggers side by side, per T.
+    """
+    Periodic, static (paper's and practical's) and dynamic triggers side by side, per T.
 
     Two gain settings of the practical controller: its default budgets and DYNAMIC_BUDGETS.
     """
@@ -466,7 +471,7 @@ def plot_paper_divergence(runs, path):
         axes[2].semilogy(ms, [r['varpi2'] for r in first.trace], 'ko-', lw=2, label='|varpi2|')
         for g in first.trace[0]['terms']:
             axes[2].semilogy(ms, [max(r['terms'][g], 1e-3) for r in first.trace], 'x--',
-                             label=f"from {g}")
+                             label=f'from {g}')
     axes[0].set_title('|tau| (N m) and the linear-region gain of eq. (36)')
     axes[1].set_title('gain estimates (eqs. 21, 38)')
     axes[2].set_title(f'sources of varpi2 (rad/s^2), T = {first.T} s')
@@ -517,11 +522,11 @@ def summary_markdown(table, fig3, extra, after, wall, quick, mech=None):
                      f'steps, max |u| = {_fmt(m["max_abs_u"])} N m.')
     some = next(iter(q.values()))
     if 'min_settling_time' in some:
-        lines.append(f'- The practical controller\'s own admissibility check puts the smallest '
+        lines.append(f"- The practical controller's own admissibility check puts the smallest "
                      f'T it can honour from |z1(0)| <= kc(0) at {_fmt(some["min_settling_time"])} '
                      's on this robot; T = 0.6 and 1.0 s are run with the check off.')
     for key, m in extra.items():
-        lines.append(f'- with the paper\'s trigger (beta = {BETA}, gamma = {GAMMA} N m), '
+        lines.append(f"- with the paper's trigger (beta = {BETA}, gamma = {GAMMA} N m), "
                      f'T = {key} s: {m["constraint_violations"]} '
                      f'violating plant steps, ‖e1(T)‖ = {_fmt(m["e1_T"])}, ‖e2(T+{after:g} s)‖ '
                      f'= {_fmt(m["e2_T1"])}, max ‖z1‖ after T = {_fmt(m["z1_max_after_T"])}, '
@@ -551,7 +556,7 @@ def summary_markdown(table, fig3, extra, after, wall, quick, mech=None):
         lines += ['', '## Fig. 3 (x1(0) = [2, −1], second constraint set, T = 1 s)', '',
                   f'The practical controller runs with a {FIG3_TORQUE_LIMIT:g} N m torque limit '
                   'here: the constraint closes at 4.7 1/s from |z1(0)| = 1.98 rad, faster than '
-                  'the URDF\'s 2000 N m can follow (that case is listed too).', '']
+                  "the URDF's 2000 N m can follow (that case is listed too).", '']
         for name, m in fig3.items():
             lines.append(f'- {name}: ‖e1(1 s)‖ = {_fmt(m["e1_T"])}, violations of the asymmetric '
                          f'constraint = {m["constraint_violations"]} plant steps (first at '

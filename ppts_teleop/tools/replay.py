@@ -1,4 +1,5 @@
-"""``replay BAG --out DIR``: an operator bag through the core pipeline on bag time, no DDS.
+"""
+``replay BAG --out DIR``: an operator bag through the core pipeline on bag time, no DDS.
 
 Reads the hand samples of ``/haptic/left/pose`` and ``/haptic/right/pose`` (header stamps, and
 the recorder's receive times as arrivals), runs :class:`~ppts_teleop.core.teleop_pipeline.

@@ -53,7 +53,8 @@ def last_summary(topics):
 
 
 def last_diagnostic(topics, hardware_id, key, until=None):
-    """Return the last value (str) of ``key`` that ``hardware_id`` put on ``/diagnostics``.
+    """
+    Return the last value (str) of ``key`` that ``hardware_id`` put on ``/diagnostics``.
 
     ``until``: only diagnostics recorded before this time (s, the bag's receive clock). None
     when absent.
@@ -77,7 +78,8 @@ def _number(text, kind=float):
 
 
 def figures(topics, statuses=None, duration=None, run_info=None, until=None):
-    """Return the run's figures as a flat dict (SI units); see the keys of summary.json.
+    """
+    Return the run's figures as a flat dict (SI units); see the keys of summary.json.
 
     ``run_info``: what the launcher knows (layout, executor, CPU cores per process), merged in.
     ``until``: when the stop began (s, bag clock); the hands' stop is no dropout.
@@ -123,7 +125,8 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
 
 
 def command_link(commands, events, remote):
-    """Bytes/s on ``effort_controller/commands`` and the inter-event times of its messages.
+    """
+    Bytes/s on ``effort_controller/commands`` and the inter-event times of its messages.
 
     Bytes are the CDR payloads of the recorded commands over their receive-time span; the
     inter-event times (s) are those of ``remote/trigger_events`` (remote time, one per command).

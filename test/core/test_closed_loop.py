@@ -1,18 +1,19 @@
 """The one closed loop: read -> update -> write -> advance, delays, stop, lockstep catch-up."""
 import numpy as np
-import pytest
 
 from ppts_teleop.core.closed_loop import ClosedLoop, STOP
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.sim_hardware import SimHardware
 
+import pytest
+
 PERIOD = 1e-3
 
 
 @pytest.fixture()
 def hardware():
-    """The SCARA at rest, plant step 0.1 ms."""
+    """Return the SCARA at rest, plant step 0.1 ms."""
     model = RobotModel.from_urdf(urdf_path('scara_2dof.urdf'))
     plant = Plant(model, 1e-4, effort_limit=[40.0, 20.0])
     plant.reset([0.2, 1.0], [0.0, 0.0])

@@ -3,12 +3,13 @@
 import math
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
 from ppts_teleop.core.eblf import eblf, xi1
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.planar_robot import paper_constraint
+
+import pytest
 
 
 def test_expdecay_derivatives():

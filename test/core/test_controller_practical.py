@@ -1,4 +1,5 @@
-"""The practical PPTS controller on the Section IV.A planar robot (paper disturbance, seeded).
+"""
+The practical PPTS controller on the Section IV.A planar robot (paper disturbance, seeded).
 
 Every closed loop: plant RK4 at 1e-4 s, controller at 1 kHz or 100 Hz with zero-order hold, the
 constraint lower < e1 < upper checked at every plant step.  Theorem 1 bounds |z1| (not e1).
@@ -9,17 +10,18 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.controller_practical import (ControlStep, PracticalConfig,
                                                    PracticalController)
 from ppts_teleop.core.errors import ConfigError, InadmissibleSettlingTime
-from ppts_teleop.core.planar_robot import (PaperDisturbance, X1_0, X1_0_FIG3, X2_0,
-                                           paper_reference, paper_x1d, planar_model)
+from ppts_teleop.core.planar_robot import (paper_reference, paper_x1d, PaperDisturbance,
+                                           planar_model, X1_0, X1_0_FIG3, X2_0)
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.simulator import simulate
 from ppts_teleop.core.trigger import EventTrigger
+
+import pytest
 
 LIMIT = 3000.0          # N m
 EPS = 0.028             # rad, the paper's sqrt(2b/alpha)
@@ -27,7 +29,7 @@ PAPER_TRIGGER = (0.4, 50.0)
 FLOOR_1KHZ = 1e-4       # rad, the paper's floor: held at 1 kHz with the paper's trigger
 FLOOR_100HZ = 1e-3      # rad, held at 100 Hz with TRIGGER_100HZ
 TRIGGER_100HZ = (0.02, 2.0)
-LOOSE = dict(kc=(0.0, 0.0, 5.0), delta_kc=((0.0, 0.0, 0.0),))   # never forces convergence
+LOOSE = {'kc': (0.0, 0.0, 5.0), 'delta_kc': ((0.0, 0.0, 0.0),)}   # never forces convergence
 
 
 @functools.lru_cache(maxsize=None)
@@ -37,8 +39,9 @@ def _model():
 
 def _run(T=1.0, dt=1e-3, floor=FLOOR_1KHZ, trigger=PAPER_TRIGGER, t_end=None, x10=None,
          seed=0, delay=0, check=False, **kw):
-    base = dict(T=T, eps=EPS, a=5.0, kc=(4.6, 4.5, floor), delta_kc=((0.4, 4.5, floor),),
-                dt=dt, torque_limit=LIMIT, feedback_delay_steps=delay, check_settling_time=check)
+    base = {'T': T, 'eps': EPS, 'a': 5.0, 'kc': (4.6, 4.5, floor),
+            'delta_kc': ((0.4, 4.5, floor),), 'dt': dt, 'torque_limit': LIMIT,
+            'feedback_delay_steps': delay, 'check_settling_time': check}
     base.update(kw)
     cfg = PracticalConfig.from_dict(base)
     ctl = PracticalController(cfg, _model())
@@ -184,7 +187,7 @@ def test_100hz_at_its_floor():
 
 
 def test_100hz_with_the_paper_trigger_needs_a_higher_floor():
-    """beta = 0.4, gamma = 50 N m at 100 Hz: 5e-2 rad holds, |z1| after T then exceeds eps."""
+    """With beta = 0.4, gamma = 50 N m at 100 Hz: 5e-2 rad holds, |z1| after T then exceeds eps."""
     res, _, _ = _run(T=1.0, dt=1e-2, floor=5e-2, trigger=PAPER_TRIGGER, t_end=3.0)
     assert res.violations == 0 and res.events_share() < 1.0
     bad, _, _ = _run(T=1.0, dt=1e-2, floor=3e-2, trigger=PAPER_TRIGGER, t_end=3.0)

@@ -1,7 +1,7 @@
 """DeadlineMonitor: periods started more than half a period late, skipped periods counted."""
-import pytest
-
 from ppts_teleop.core.deadline import DeadlineMonitor
+
+import pytest
 
 
 def test_on_time_ticks_are_no_miss():

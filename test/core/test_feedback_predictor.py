@@ -2,12 +2,13 @@
 import math
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+
+import pytest
 
 
 @pytest.fixture(scope='module')

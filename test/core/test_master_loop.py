@@ -1,8 +1,9 @@
 """The master's core: fused command with scale and offset, silence, clock jumps."""
 import numpy as np
-import pytest
 
 from ppts_teleop.core.master_loop import fusion_config, MasterLoop
+
+import pytest
 
 PARAMS = {'rate': 100.0, 'hand_timeout': 0.25, 'noise_left': 5e-4, 'noise_right': 5e-4,
           'accel_psd': 0.05, 'reorder_window': 0.1, 'offset_left': [0.0, 0.0, 0.0],

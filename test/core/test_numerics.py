@@ -1,4 +1,5 @@
-"""The compiled numerics agree with the NumPy/pinocchio reference (to 1e-12, or exactly).
+"""
+The compiled numerics agree with the NumPy/pinocchio reference (to 1e-12, or exactly).
 
 Seeded random states for each kernel, every option the controller kernel covers, and a long
 closed loop (controller, trigger, plant, constraint) run on both paths.  Also: the path switch
@@ -8,21 +9,22 @@ from collections import deque
 import functools
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core import (constraints, controller_kernel, dynamics2, numerics,
                               reference_generator)
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
-from ppts_teleop.core.planar_robot import (PaperDisturbance, X1_0, X2_0, paper_reference,
-                                           paper_x1d, planar_model)
+from ppts_teleop.core.planar_robot import (paper_reference, paper_x1d, PaperDisturbance,
+                                           planar_model, X1_0, X2_0)
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.simulator import simulate
 from ppts_teleop.core.trigger import EventTrigger
+
+import pytest
 
 TOL = 1e-12
 pytestmark = pytest.mark.skipif(not numerics.available(), reason='numba is not installed')
@@ -39,7 +41,7 @@ def _scara():
 
 
 def _close(a, b, tol=TOL):
-    """|a - b| <= tol (1 + |b|) elementwise (relative for large values, absolute near 0)."""
+    """Tell whether |a - b| <= tol (1 + |b|) elementwise (relative when large, absolute near 0)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     return a.shape == b.shape and bool(np.all(np.abs(a - b) <= tol * (1.0 + np.abs(b))))
 
@@ -53,17 +55,17 @@ def _assert_steps_agree(sa, sb, tol=TOL):
 
 
 CASES = {
-    'planar_paper': ('planar', dict(torque_limit=(3000.0,))),
-    'teleop_delay_predict': ('scara', dict(feedback_delay_steps=1)),
-    'delay_3_derate': ('scara', dict(feedback_delay_steps=3, delay_compensation='derate')),
-    'no_budget_no_shaping': ('planar', dict(torque_limit=(3000.0,), gain_budget=False,
-                                            velocity_shaping=False)),
-    'backward_difference': ('planar', dict(torque_limit=(3000.0,), exact_derivative=False)),
-    'projection_direction': ('planar', dict(torque_limit=(3000.0,), direction_preserving=True,
-                                            disturbance_estimate='projection')),
-    'estimate_off_always_adapt': ('scara', dict(disturbance_estimate='off',
-                                                conditional_adaptation=False)),
-    'per_joint_delta': ('scara', dict(delta_kc=((0.1, 4.6, 1e-3), (0.2, 3.0, 2e-3)))),
+    'planar_paper': ('planar', {'torque_limit': (3000.0,)}),
+    'teleop_delay_predict': ('scara', {'feedback_delay_steps': 1}),
+    'delay_3_derate': ('scara', {'feedback_delay_steps': 3, 'delay_compensation': 'derate'}),
+    'no_budget_no_shaping': ('planar', {'torque_limit': (3000.0,), 'gain_budget': False,
+                                        'velocity_shaping': False}),
+    'backward_difference': ('planar', {'torque_limit': (3000.0,), 'exact_derivative': False}),
+    'projection_direction': ('planar', {'torque_limit': (3000.0,), 'direction_preserving': True,
+                                        'disturbance_estimate': 'projection'}),
+    'estimate_off_always_adapt': ('scara', {'disturbance_estimate': 'off',
+                                            'conditional_adaptation': False}),
+    'per_joint_delta': ('scara', {'delta_kc': ((0.1, 4.6, 1e-3), (0.2, 3.0, 2e-3))}),
 }
 
 
@@ -152,7 +154,8 @@ def _closed_loop(compiled, t_end=3.0, delay=0, tol=TOL):
 
 @pytest.mark.parametrize('delay, tol', [(0, TOL), (1, 1e-10)])
 def test_along_a_long_closed_loop_every_step_agrees_with_the_reference(delay, tol):
-    """Section IV.A, 3 s: the reference controller fed the compiled loop's inputs, to 1e-12.
+    """
+    Section IV.A, 3 s: the reference controller fed the compiled loop's inputs, to 1e-12.
 
     With one sample of delay each path predicts the state with its own model (closed form,
     pinocchio ABA; they agree to one ulp, see the predictor test) and the loop gain turns that
@@ -164,8 +167,12 @@ def test_along_a_long_closed_loop_every_step_agrees_with_the_reference(delay, to
 
 
 def test_long_closed_loops_on_each_path_stay_together():
-    """Both paths end to end, 3 s: the same events; round-off, amplified by the loop gain
-    (d tau / d x2 = M k2, about 2e4 N m s), leaves x1 within 1e-11 rad."""
+    """
+    Run both paths end to end for 3 s: the same events.
+
+    Round-off, amplified by the loop gain (d tau / d x2 = M k2, about 2e4 N m s), leaves x1
+    within 1e-11 rad.
+    """
     fast, ctl, plant, constraint = _closed_loop(True)
     ref, ctl_ref, plant_ref, constraint_ref = _closed_loop(False)
     assert ctl.compiled and plant.compiled and constraint.compiled

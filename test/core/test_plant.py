@@ -1,10 +1,11 @@
 """RK4 plant: agrees with a fine scipy reference, clips torque, holds u over the step."""
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ppts_teleop.core.planar_robot import closed_form, planar_model
 from ppts_teleop.core.plant import Plant
+
+from scipy.integrate import solve_ivp
 
 
 def test_plant_matches_scipy_reference_under_constant_torque():

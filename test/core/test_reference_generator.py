@@ -2,17 +2,18 @@
 import math
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
+
+import pytest
 
 DT = 1e-3
 DELAY = 0.5
 
 
 def circle_q(s):
-    """A smooth joint path (rad) standing in for IK of the circle, period 4 s."""
+    """Return a smooth joint path (rad) standing in for IK of the circle, period 4 s."""
     w = 2 * math.pi / 4.0
     return np.array([0.3 * math.sin(w * s), 1.2 + 0.2 * math.cos(w * s)])
 
@@ -128,8 +129,8 @@ def test_late_caller_catch_up_is_bounded():
     assert np.all(gen.current().x1d < 0.1)  # only 20 ms were integrated, not 5 s
 
 
-@pytest.mark.parametrize('kwargs', [dict(dt=0.0), dict(omega=-1.0), dict(omega=1000.0),
-                                    dict(v_max=math.nan), dict(lead=-0.1)])
+@pytest.mark.parametrize('kwargs', [{'dt': 0.0}, {'omega': -1.0}, {'omega': 1000.0},
+                                    {'v_max': math.nan}, {'lead': -0.1}])
 def test_invalid_config_is_refused(kwargs):
     with pytest.raises(ConfigError):
         ReferenceConfig(**kwargs)

@@ -1,7 +1,7 @@
 """The link's core: order, arrival times, timer wake-ups, clock jumps, live link changes."""
-import pytest
-
 from ppts_teleop.core.relay_loop import delay_config, IDLE_PERIOD, RelayLoop
+
+import pytest
 
 PARAMS = {'delay': 0.5, 'max_queue': 100, 'jitter': 0.0, 'loss': 0.0, 'seed': 0}
 

@@ -3,11 +3,11 @@
 import math
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.core.sigma import (LN2, PPTSDesign, Sigma, comparison_solution,
-                                    damped_reciprocal)
+from ppts_teleop.core.sigma import comparison_solution, damped_reciprocal, LN2, PPTSDesign, Sigma
+
+import pytest
 
 
 @pytest.mark.parametrize('T', [0.3, 0.6, 1.0, 1.5])
@@ -66,7 +66,8 @@ def test_design_rule_and_refusals():
                                     (1.0, 20.0, 3.0)])
 @pytest.mark.parametrize('c_share', [0.0, 0.5, 0.99])
 def test_theorem1_comparison_system(T, a, V0, c_share):
-    """V' = -(a + |sigma'|/sigma) V + b/sigma + c with c = c_share * b < b (Theorem 1: b > c).
+    """
+    V' = -(a + |sigma'|/sigma) V + b/sigma + c with c = c_share * b < b (Theorem 1: b > c).
 
     c enters as a constant additive term on the right-hand side.  The exact solution reaches
     V(t_T) = b/alpha in the limit (the 1/sigma terms dominate as sigma -> 0), so the grid value

@@ -2,12 +2,13 @@
 import math
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.sim_hardware import check_substeps, SeededDisturbance, SimHardware
+
+import pytest
 
 DT = 1e-4
 LIMIT = [40.0, 20.0]
@@ -16,7 +17,7 @@ Q0, V0 = [0.2, 1.0], [0.1, -0.3]
 
 @pytest.fixture(scope='module')
 def model():
-    """The shipped SCARA."""
+    """Return the shipped SCARA."""
     return RobotModel.from_urdf(urdf_path('scara_2dof.urdf'))
 
 

@@ -2,11 +2,12 @@
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.operator import OperatorConfig, OperatorHand
 from ppts_teleop.core.teleop_pipeline import HandSample, TeleopPipeline
 from ppts_teleop.tools.replay import pipeline_params
+
+import pytest
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 
@@ -27,7 +28,7 @@ def operator_samples(seconds, rate=200.0, base=1000.0, dropout_left=None):
 
 @pytest.fixture(scope='module')
 def params():
-    """The shipped params files' values."""
+    """Return the shipped params files' values."""
     return pipeline_params(CONFIG)
 
 

@@ -1,10 +1,11 @@
 """Tests of the relative-threshold event trigger (eqs. 9-11)."""
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.trigger import DynamicEventTrigger, EventTrigger, make_trigger
+
+import pytest
 
 
 def test_trigger_holds_between_events_and_bounds_the_gap():

@@ -1,9 +1,8 @@
 """haptic_device: stamped circle samples at its rate, dropouts, refused parameters, clean exit."""
 from geometry_msgs.msg import PoseStamped
+from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
-
-from harness import config, NodeProcess, wait_for
 from ros_probe import Probe
 
 

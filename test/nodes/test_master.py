@@ -5,10 +5,9 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
-
-from harness import config, NodeProcess, wait_for
 from ros_probe import Probe
 
 RADIUS = 0.09
@@ -27,7 +26,8 @@ def master_diagnostics(bucket):
 
 
 class Hands:
-    """Test-side hands: a thread publishing a circle on haptic/<side>/pose at 200 Hz.
+    """
+    Test-side hands: a thread publishing a circle on haptic/<side>/pose at 200 Hz.
 
     ``sides`` says which hands publish, ``value`` overrides the (x, y) sent; the stamps come
     from the probe's clock.

@@ -2,18 +2,19 @@
 import time
 
 from geometry_msgs.msg import PoseStamped
-import numpy as np
-import pytest
-from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message, serialize_message
-from std_msgs.msg import String
-
 from harness import wait_for
-from ros_probe import Probe
-from test_bag_player import raw_subscribe, same_payload
+import numpy as np
 
 from ppts_teleop.core import bag_io
 from ppts_teleop.core.bag_io import BagReader
+
+import pytest
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message, serialize_message
+from ros_probe import Probe
+from std_msgs.msg import String
+
+from test_bag_player import raw_subscribe, same_payload
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -4,15 +4,14 @@ import time
 
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
+from ros_probe import Probe
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, String
-
-from harness import config, NodeProcess, wait_for
-from ros_probe import Probe
 
 
 def _send_and_measure(probe, pubs, make, n, period=0.01):

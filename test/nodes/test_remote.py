@@ -5,15 +5,14 @@ import threading
 import time
 
 from geometry_msgs.msg import PoseStamped
+from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
+from ros_probe import Probe
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
-
-from harness import config, NodeProcess, wait_for
-from ros_probe import Probe
 
 RADIUS = 0.09  # m, the paper's circle
 PERIOD = 4.0   # s
@@ -28,7 +27,8 @@ SIM = {'use_sim_time': True}
 
 
 class SimWorld:
-    """Test-side /clock and 'relay output': the clock in 1 ms steps, delayed circle poses.
+    """
+    Test-side /clock and 'relay output': the clock in 1 ms steps, delayed circle poses.
 
     Poses are sampled every 10 ms of simulated time, stamped DELAY earlier, and published 0-3
     steps late (seeded jitter). ``mode``: 'circle', 'nan', 'far' (outside the workspace), 'off'.

@@ -2,15 +2,16 @@
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray
-import numpy as np
-import pytest
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-
 from harness import config, NodeProcess, wait_for
+import numpy as np
+
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+
+import pytest
 from ros_probe import Probe
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 TAU = [2.0, -0.8]
 DT = 1e-4

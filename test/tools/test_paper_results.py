@@ -2,9 +2,9 @@
 import json
 import math
 
-import pytest
-
 from ppts_teleop.tools import paper_results
+
+import pytest
 
 KEYS = ('e1_T', 'e1_T1', 'e2_T', 'e2_T1', 'z1_T', 'z1_max_after_T', 'eps_bound',
         'constraint_violations', 'events', 'steps', 'max_abs_u', 'diverged_at')

@@ -3,9 +3,10 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from ppts_teleop.tools.replay import replay, traces
+
+import pytest
 
 BAGS = Path(__file__).resolve().parents[2] / 'bags'
 CONFIG = Path(__file__).resolve().parents[2] / 'config'

@@ -1,4 +1,5 @@
-"""The main job: the whole graph for a short run, then its report (summary.json, .md, plots).
+"""
+The main job: the whole graph for a short run, then its report (summary.json, .md, plots).
 
 No wall-clock figure is asserted here (the machine is shared): timing targets are benchmark
 figures (``make bench``). What is checked is the mechanism: every process exits 0, the report
@@ -8,9 +9,10 @@ are sent on trigger events only, and the counters the report gains are there.
 import json
 
 import harness
-import pytest
 
 from ppts_teleop.tools.teleop_report import read_run
+
+import pytest
 
 SEPARATE = {'recorder', 'remote', 'scara_sim', 'relay', 'master', 'haptic_left',
             'haptic_right'}
@@ -69,7 +71,8 @@ def test_cpu_is_measured_per_process(demo):
 @pytest.mark.slow
 @pytest.mark.ros
 def test_relay_forwards_every_command_unchanged_in_order_and_never_early(demo, run):
-    """Delayed poses are the master's, same stamp and position, in order; the relay loses none.
+    """
+    Delayed poses are the master's, same stamp and position, in order; the relay loses none.
 
     The relay releases an item once its due time (arrival + 0.5 s) has passed, so its own
     achieved delay is never below 0.5 s; how much later depends on the load (benchmark figure).

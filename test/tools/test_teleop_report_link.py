@@ -2,10 +2,11 @@
 import types
 
 import numpy as np
-import pytest
 
 from ppts_teleop.core.bag_io import jazzy_typestore
 from ppts_teleop.tools.teleop_report import command_link
+
+import pytest
 
 
 def test_command_bytes_and_inter_event_times():
