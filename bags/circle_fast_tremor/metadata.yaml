@@ -22,11 +22,22 @@ rosbag2_bagfile_information:
   - message_count: 1624
     topic_metadata:
       name: /haptic/left/pose
-      offered_qos_profiles: "- avoid_ros_namespace_conventions: false\n  deadline:\n\
-        \    nsec: 854775807\n    sec: 9223372036\n  depth: 0\n  durability: volatile\n\
-        \  history: unknown\n  lifespan:\n    nsec: 854775807\n    sec: 9223372036\n\
-        \  liveliness: automatic\n  liveliness_lease_duration:\n    nsec: 854775807\n\
-        \    sec: 9223372036\n  reliability: best_effort"
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: best_effort
       serialization_format: cdr
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
@@ -34,11 +45,22 @@ rosbag2_bagfile_information:
   - message_count: 1624
     topic_metadata:
       name: /haptic/right/pose
-      offered_qos_profiles: "- avoid_ros_namespace_conventions: false\n  deadline:\n\
-        \    nsec: 854775807\n    sec: 9223372036\n  depth: 0\n  durability: volatile\n\
-        \  history: unknown\n  lifespan:\n    nsec: 854775807\n    sec: 9223372036\n\
-        \  liveliness: automatic\n  liveliness_lease_duration:\n    nsec: 854775807\n\
-        \    sec: 9223372036\n  reliability: best_effort"
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: best_effort
       serialization_format: cdr
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 

@@ -10,6 +10,9 @@ the remote side are made next to it, in ``bags/<name>.reference/``:
   one process) in real time on its own clock, as a robot runs when an operator session is
   replayed into it (a 1 kHz loop cannot follow a /clock topic: see docs/bags.md);
 - ``replay.npz`` and ``replay_summary.json``: the deterministic replay of the same bag.
+
+``--metadata-only`` rewrites the ``metadata.yaml`` of every shipped bag folder in the current
+metadata version (storage files, hence content and references, unchanged).
 """
 import argparse
 import json
@@ -19,6 +22,7 @@ import sys
 import tempfile
 import time
 
+from ppts_teleop.core.bags import upgrade_metadata
 from ppts_teleop.tools.launcher import config_file, Graph
 from ppts_teleop.tools.replay import replay, write
 from ppts_teleop.tools.teleop_demo import BACKGROUND
@@ -83,8 +87,15 @@ def main(argv=None):
     parser.add_argument('--dir', default='bags')
     parser.add_argument('--references-only', action='store_true',
                         help='keep the operator bags, make the reference outputs again')
+    parser.add_argument('--metadata-only', action='store_true',
+                        help='only rewrite metadata.yaml of the bags there (current version)')
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     root = Path(args.dir)
+    if args.metadata_only:
+        for meta in sorted(root.glob('**/metadata.yaml')):
+            info = upgrade_metadata(meta.parent)
+            print(f'[make_bags] {meta.parent}: metadata version {info["version"]}')
+        return 0
     logs = Path(tempfile.mkdtemp(prefix='make_bags_'))
     for name in args.names:
         seconds, both, left = SESSIONS[name]

@@ -33,10 +33,10 @@ def string_bytes(text):
     return bytes(STORE.serialize_cdr(STORE.types[STRING](data=text), STRING))
 
 
-def make_bag(path, storage='mcap', n=30, **split):
+def make_bag(path, storage='mcap', n=30, **options):
     """Bag with /pose (every message, 10 ms apart) and /chat (every third one); return messages."""
     written = []
-    with BagWriter(path, storage, **split) as writer:
+    with BagWriter(path, storage, **options) as writer:
         writer.add_topic('/pose', POSE, [bag_io.make_qos('best_effort', depth=5)])
         writer.add_topic('/chat', STRING, [bag_io.make_qos('reliable', 'transient_local', 1)])
         for i in range(n):
@@ -92,9 +92,8 @@ def test_metadata_is_what_rosbag2_jazzy_writes(tmp_path):
     assert info['message_count'] == 30 and info['relative_file_paths'] == ['b_0.mcap']
     assert info['duration']['nanoseconds'] == 29 * 10_000_000
     topic = info['topics_with_message_count'][0]['topic_metadata']
-    # rosbag2 stores offered_qos_profiles as one YAML string, with policy names (version 9).
-    assert isinstance(topic['offered_qos_profiles'], str)
-    assert 'reliability: best_effort' in topic['offered_qos_profiles']
+    # rosbag2 Jazzy (version 9) decodes offered_qos_profiles as a sequence of policy names.
+    assert [q['reliability'] for q in topic['offered_qos_profiles']] == ['best_effort']
     assert topic['type_description_hash'].startswith('RIHS01_')
     assert info['files'][0]['message_count'] == 30
 

@@ -22,11 +22,22 @@ rosbag2_bagfile_information:
   - message_count: 3493
     topic_metadata:
       name: /effort_controller/commands
-      offered_qos_profiles: "- avoid_ros_namespace_conventions: false\n  deadline:\n\
-        \    nsec: 854775807\n    sec: 9223372036\n  depth: 0\n  durability: volatile\n\
-        \  history: unknown\n  lifespan:\n    nsec: 854775807\n    sec: 9223372036\n\
-        \  liveliness: automatic\n  liveliness_lease_duration:\n    nsec: 854775807\n\
-        \    sec: 9223372036\n  reliability: reliable"
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64MultiArray
       type_description_hash: 
@@ -34,11 +45,22 @@ rosbag2_bagfile_information:
   - message_count: 853
     topic_metadata:
       name: /remote/controller_state
-      offered_qos_profiles: "- avoid_ros_namespace_conventions: false\n  deadline:\n\
-        \    nsec: 854775807\n    sec: 9223372036\n  depth: 0\n  durability: volatile\n\
-        \  history: unknown\n  lifespan:\n    nsec: 854775807\n    sec: 9223372036\n\
-        \  liveliness: automatic\n  liveliness_lease_duration:\n    nsec: 854775807\n\
-        \    sec: 9223372036\n  reliability: reliable"
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64MultiArray
       type_description_hash: 
@@ -46,11 +68,22 @@ rosbag2_bagfile_information:
   - message_count: 13
     topic_metadata:
       name: /remote/summary
-      offered_qos_profiles: "- avoid_ros_namespace_conventions: false\n  deadline:\n\
-        \    nsec: 854775807\n    sec: 9223372036\n  depth: 0\n  durability: volatile\n\
-        \  history: unknown\n  lifespan:\n    nsec: 854775807\n    sec: 9223372036\n\
-        \  liveliness: automatic\n  liveliness_lease_duration:\n    nsec: 854775807\n\
-        \    sec: 9223372036\n  reliability: reliable"
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/String
       type_description_hash: 
@@ -58,11 +91,22 @@ rosbag2_bagfile_information:
   - message_count: 3493
     topic_metadata:
       name: /remote/trigger_events
-      offered_qos_profiles: "- avoid_ros_namespace_conventions: false\n  deadline:\n\
-        \    nsec: 854775807\n    sec: 9223372036\n  depth: 0\n  durability: volatile\n\
-        \  history: unknown\n  lifespan:\n    nsec: 854775807\n    sec: 9223372036\n\
-        \  liveliness: automatic\n  liveliness_lease_duration:\n    nsec: 854775807\n\
-        \    sec: 9223372036\n  reliability: reliable"
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64MultiArray
       type_description_hash: 
