@@ -1,29 +1,37 @@
-"""Record topics into a rosbag2 bag, like ``ros2 bag record``.
+"""Record topics into a rosbag2 bag, like ``ros2 bag record`` (Jazzy flags, see bags/README.md).
 
 Usage::
 
-    recorder [TOPIC ...] [-a/--all] [-o/--output DIR] [-s/--storage mcap|sqlite3]
-             [-e/--regex RE] [-x/--exclude RE] [--include-hidden-topics]
-             [-b/--max-bag-size BYTES] [-d/--max-bag-duration SEC] [-p/--polling-interval MS]
-             [--ros-args ...]
+    recorder [--topics T ...] [-a/--all] [-e/--regex RE] [--exclude-regex RE]
+             [--exclude-topics T ...] [--include-hidden-topics] [-o/--output DIR]
+             [-s/--storage mcap|sqlite3] [-b/--max-bag-size BYTES] [-d/--max-bag-duration SEC]
+             [--compression-mode none|file|message] [--compression-format zstd]
+             [--qos-profile-overrides-path FILE] [--use-sim-time] [--start-paused]
+             [--node-name NAME] [-p/--polling-interval MS] [--ros-args ...]
 
-Subscriptions are serialized pass-through (``raw=True``) for any message type installed here:
-types are discovered from the graph, and the graph is polled again every ``--polling-interval``
-for topics that appear later (with ``--all`` / ``--regex``, and for named topics not advertised
-yet). Each subscription matches its publishers' reliability and durability (best effort if any
-publisher is, transient local only if all are), so sensor-data publishers are received; their
-offered QoS profiles are stored in the bag. Messages are stamped with the receive time of the
-node clock (so ``use_sim_time`` works). Callbacks only queue the bytes; one writer thread owns
-the bag (sqlite3 connections are bound to the thread that made them).
+Subscriptions are serialized (``raw=True``) for any message type installed here; types come
+from the graph, polled every ``--polling-interval`` for topics that appear later. Each
+subscription matches its publishers' reliability and durability (best effort if any publisher
+is, transient local only if all are) unless overridden; the offered profiles go to the bag.
 
-As ``ros2 bag record --all``, ``--all`` records ``/rosout`` and ``/parameter_events`` of the other
-nodes too; hidden topics (a name part starting with ``_``) only with ``--include-hidden-topics``.
-The recorder has no rosout publisher, so it never records its own log lines.
+Cheap by design: the executor never sees the recording subscriptions (their callback group
+never runs). One thread takes every pending message of every subscription each
+:data:`DRAIN_PERIOD` (the DDS queue holds them, :data:`RECORD_DEPTH` deep) and writes the batch
+as-is: no callback, no deserialization, no per-message clock call. Stamps are the middleware's
+receive times (system clock); with ``use_sim_time`` the node clock at the take, as rosbag2
+stamps with ``node->now()``. That thread alone owns the bag (sqlite3 connections are bound to
+the thread that made them).
 
-On Ctrl-C the bag is closed and valid, its per-topic counts (printed) equal the messages
-received; the process exits 0. An output folder that exists already is refused (exit 2).
+As ``ros2 bag record --all``, ``--all`` records ``/rosout`` and ``/parameter_events`` of the
+other nodes too; hidden topics only with ``--include-hidden-topics``. The recorder has no rosout
+publisher, so it never records its own log lines. ``--start-paused`` drops messages until
+resumed (space key on a terminal, or the ``~/resume`` service, std_srvs/Trigger).
+
+On Ctrl-C the bag is closed and valid, its per-topic counts (printed) equal the messages taken;
+the process exits 0. An output folder that exists already, or bad options, exit 2.
 """
 import argparse
+import collections
 import os
 from pathlib import Path
 import queue
@@ -32,48 +40,80 @@ import sys
 import threading
 import time
 
+from ppts_teleop.core.bags import (BagError, BagWriter, COMPRESSION_MODES, make_qos,
+                                   register_msg_type, STORAGES)
+from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.nodes.bag_keys import Keyboard
+from ppts_teleop.nodes.bag_player import message_class
+from ppts_teleop.nodes.bag_qos import load_qos_overrides
+from ppts_teleop.nodes.runtime import exit_with, run_node
+from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
-
-from ppts_teleop.core.bag_io import (BagError, BagWriter, make_qos, register_msg_type,
-                                     STORAGES)
-from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.nodes.bag_player import message_class
-from ppts_teleop.nodes.runtime import exit_with, run_node
+from std_srvs.srv import Trigger
 
 __all__ = ['Recorder', 'RecordOptions', 'parse_args', 'offered_qos', 'subscription_qos', 'main']
 
-#: Depth of every recording subscription: deep enough that a busy recorder never drops.
+#: Depth of every recording subscription: the DDS queue that holds messages between takes.
 RECORD_DEPTH = 1000
+#: Period of the take-and-write loop (s); with sim time, a shorter one (stamps at the take).
+DRAIN_PERIOD = 0.02
+DRAIN_PERIOD_SIM_TIME = 0.002
 
 
 class RecordOptions:
     """Parsed command line of the recorder (see :func:`parse_args`)."""
 
     def __init__(self, ns):
-        self.topics = list(ns.topics)
-        self.all = ns.all
+        self.topics = list(ns.topics or []) + list(ns.topics_positional or [])
+        self.all = ns.all or ns.all_topics
         self.regex = re.compile(ns.regex) if ns.regex else None
-        self.exclude = re.compile(ns.exclude) if ns.exclude else None
+        self.exclude = re.compile(ns.exclude_regex) if ns.exclude_regex else None
+        self.exclude_topics = set(ns.exclude_topics or [])
         self.include_hidden = ns.include_hidden_topics
         self.output = ns.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
         self.storage = ns.storage
         self.max_bag_size = ns.max_bag_size
         self.max_bag_duration = ns.max_bag_duration
+        self.compression_mode = ns.compression_mode
         self.polling_interval = ns.polling_interval / 1000.0
+        self.qos_overrides = ns.qos_overrides
+        self.use_sim_time = ns.use_sim_time
+        self.start_paused = ns.start_paused
+        self.node_name = ns.node_name
+        self.keyboard = not ns.disable_keyboard_controls
+
+
+def _regex(text):
+    try:
+        re.compile(text)
+    except re.error as exc:
+        raise argparse.ArgumentTypeError(f'invalid regular expression {text!r}: {exc}')
+    return text
 
 
 def parse_args(argv):
     """Parse the recorder command line (ROS arguments already removed)."""
     parser = argparse.ArgumentParser(prog='recorder', description='Record topics to a bag.')
-    parser.add_argument('topics', nargs='*', help='topics to record')
+    parser.add_argument('topics_positional', nargs='*', metavar='TOPIC',
+                        help='topics to record (deprecated form of --topics)')
+    parser.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
+                        help='topics to record')
     parser.add_argument('-a', '--all', action='store_true', help='record all topics')
-    parser.add_argument('-e', '--regex', default='', help='record topics matching this regex')
-    parser.add_argument('-x', '--exclude', default='', help='exclude topics matching this regex')
+    parser.add_argument('--all-topics', action='store_true', help='same as --all')
+    parser.add_argument('-e', '--regex', default='', type=_regex,
+                        help='record topics matching this regex')
+    parser.add_argument('--exclude-regex', '-x', '--exclude', dest='exclude_regex', default='',
+                        type=_regex, help='exclude topics matching this regex')
+    parser.add_argument('--exclude-topics', nargs='+', default=[], metavar='TOPIC',
+                        help='topics not to record (with --all / --regex)')
     parser.add_argument('--include-hidden-topics', action='store_true',
                         help='also record hidden topics (with --all / --regex)')
+    parser.add_argument('--qos-profile-overrides-path', default='', metavar='FILE',
+                        help='YAML file of QoS profiles per topic for the subscriptions')
     parser.add_argument('-o', '--output', default='', help='bag folder to create')
     parser.add_argument('-s', '--storage', choices=sorted(STORAGES), default='mcap',
                         help='storage format (default mcap)')
@@ -81,14 +121,34 @@ def parse_args(argv):
                         help='split the bag when a file holds this much data (0: never)')
     parser.add_argument('-d', '--max-bag-duration', type=float, default=0.0, metavar='SEC',
                         help='split the bag after this many seconds (0: never)')
+    parser.add_argument('--compression-mode', choices=COMPRESSION_MODES, default='none',
+                        help='compress each file or each message (default none)')
+    parser.add_argument('--compression-format', choices=['zstd'], default='',
+                        help='compression algorithm (zstd)')
+    parser.add_argument('--use-sim-time', action='store_true',
+                        help='stamp messages with /clock time (use_sim_time)')
+    parser.add_argument('--start-paused', action='store_true',
+                        help='start paused: record nothing until resumed')
+    parser.add_argument('--node-name', default='recorder', help='name of the recorder node')
+    parser.add_argument('--disable-keyboard-controls', action='store_true',
+                        help='no keyboard controls on a terminal')
     parser.add_argument('-p', '--polling-interval', type=float, default=100.0, metavar='MS',
                         help='graph polling period for new topics (default 100 ms)')
     ns = parser.parse_args(argv)
-    if not (ns.topics or ns.all or ns.regex):
-        parser.error('give topics to record, or --all, or --regex')
+    selected = ns.all or ns.all_topics or ns.regex
+    if not (ns.topics or ns.topics_positional or selected):
+        parser.error('give topics to record (--topics), or --all, or --regex')
+    if (ns.exclude_regex or ns.exclude_topics) and not selected:
+        parser.error('--exclude-regex and --exclude-topics need --all or --regex')
+    if ns.compression_format and ns.compression_mode == 'none':
+        parser.error('--compression-format needs a --compression-mode')
     if ns.max_bag_size < 0 or ns.max_bag_duration < 0 or ns.polling_interval <= 0:
         parser.error('--max-bag-size and --max-bag-duration must be >= 0, '
                      '--polling-interval > 0')
+    try:
+        ns.qos_overrides = load_qos_overrides(ns.qos_profile_overrides_path)
+    except ValueError as exc:
+        parser.error(str(exc))
     return RecordOptions(ns)
 
 
@@ -127,76 +187,167 @@ def _hidden(topic):
     return any(part.startswith('_') for part in topic.split('/'))
 
 
-class _BagThread:
-    """The one thread that touches the bag (sqlite3 connections are bound to their thread).
+class _Taken(CallbackGroup):
+    """Callback group the executor never runs: the take loop drains these subscriptions."""
 
-    Commands arrive through a queue in the order the callbacks issued them.
-    """
+    def can_execute(self, entity):
+        """Never: messages are taken in batches by :class:`_TakeLoop`."""
+        return False
 
-    def __init__(self, writer):
+    def beginning_execution(self, entity):
+        """Never (see :meth:`can_execute`)."""
+        return False
+
+    def ending_execution(self, entity):
+        """Nothing to release."""
+
+
+class _TakeLoop:
+    """The one thread that takes pending messages of every subscription and writes the bag."""
+
+    def __init__(self, writer, clock, sim_time):
         self.writer = writer
         self.error = None
-        self._queue = queue.SimpleQueue()
+        self.paused = False
+        self.dropped = 0
+        self._clock = clock
+        self._sim_time = sim_time
+        self._subs = []
+        self._handed = collections.deque()
+        self._commands = queue.SimpleQueue()
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name='bag_writer', daemon=True)
         self._thread.start()
 
-    def add_topic(self, topic, msgtype, qos):
-        """Declare a topic (in the bag thread)."""
-        self._queue.put(('add', topic, msgtype, qos))
+    def taker(self, topic):
+        """Return a callback for an executor that ignores callback groups: it queues."""
+        def on_message(data):
+            self._handed.append((time.time_ns(), topic, data))
+        return on_message
 
-    def write(self, topic, stamp, data):
-        """Queue one message for the bag."""
-        self._queue.put(('write', topic, stamp, data))
+    def add(self, topic, msgtype, qos, subscription):
+        """Declare a topic in the bag, then take from ``subscription`` (in the loop thread)."""
+        self._commands.put((topic, msgtype, qos, subscription))
 
     def close(self):
-        """Write everything queued, close the bag and return the counts per topic."""
-        self._queue.put(('close',))
+        """Take and write what is pending, close the bag; return the counts per topic."""
+        self._stop.set()
         self._thread.join()
         return self.writer.counts
 
+    def _report(self, exc):
+        self.error = exc
+        print(f'[ERROR] {type(exc).__name__}: {exc}', flush=True)
+
     def _run(self):
+        period = DRAIN_PERIOD_SIM_TIME if self._sim_time else DRAIN_PERIOD
         while True:
-            command = self._queue.get()
+            stopping = self._stop.wait(period)
+            while not self._commands.empty():
+                topic, msgtype, qos, sub = self._commands.get()
+                try:
+                    self.writer.add_topic(topic, msgtype, qos)
+                    self._subs.append((topic, sub))
+                except BagError as exc:
+                    self._report(exc)
             try:
-                if command[0] == 'write':
-                    self.writer.write(*command[1:])
-                elif command[0] == 'add':
-                    self.writer.add_topic(*command[1:])
-                else:
-                    self.writer.close()
-                    return
-            except Exception as exc:  # reported, and the other messages are still recorded
-                self.error = exc
-                print(f'[ERROR] {type(exc).__name__}: {exc}', flush=True)
-                if command[0] == 'close':
-                    return
+                self._write(self._take())
+            except Exception as exc:  # reported; the other messages are still recorded
+                self._report(exc)
+            if stopping:
+                break
+        try:
+            self.writer.close()
+        except Exception as exc:  # reported; the exit status stays that of a clean stop
+            self._report(exc)
+
+    def _take(self):
+        batch = []
+        handed = self._handed
+        while handed:
+            batch.append(handed.popleft())
+        for topic, sub in self._subs:
+            handle, msg_type = sub.handle, sub.msg_type
+            with handle:
+                take = handle.take_message
+                got = take(msg_type, True)
+                while got is not None:
+                    batch.append((got[1]['received_timestamp'], topic, got[0]))
+                    got = take(msg_type, True)
+        return batch
+
+    def _write(self, batch):
+        if not batch:
+            return
+        if self.paused:
+            self.dropped += len(batch)
+            return
+        batch.sort(key=lambda item: item[0])
+        write = self.writer.write
+        if self._sim_time:
+            now = self._clock.now().nanoseconds
+            for _, topic, data in batch:
+                write(topic, now, data)
+        else:
+            for stamp, topic, data in batch:
+                write(topic, stamp, data)
 
 
 class Recorder(Node):
-    """Subscribe (raw) to the selected topics as they appear and write what arrives to a bag."""
+    """Subscribe (raw) to the selected topics as they appear; the take loop writes the bag."""
 
     def __init__(self, options: RecordOptions):
         try:
             writer = BagWriter(options.output, options.storage,
                                max_bag_size=options.max_bag_size,
-                               max_bag_duration=int(options.max_bag_duration * 1e9))
+                               max_bag_duration=int(options.max_bag_duration * 1e9),
+                               compression_mode=options.compression_mode)
         except BagError as exc:
             raise ConfigError(str(exc)) from None
-        super().__init__('recorder', enable_rosout=False)
+        overrides = [Parameter('use_sim_time', value=True)] if options.use_sim_time else []
+        super().__init__(options.node_name, enable_rosout=False,
+                         parameter_overrides=overrides)
         self.options = options
         self.writer = writer
-        self._bag = _BagThread(writer)
+        sim_time = self.get_parameter('use_sim_time').value
+        self._loop = _TakeLoop(writer, self.get_clock(), sim_time)
+        self._loop.paused = options.start_paused
+        self._group = _Taken()
         self._closed = False
         self.subscribed = {}
         self._refused = set()
         self._named = {self.resolve_topic_name(topic) for topic in options.topics}
-        print(f'Recording to {options.output} ({options.storage}); listening for topics...',
-              flush=True)
+        self.create_service(Trigger, '~/pause', self._pause_service)
+        self.create_service(Trigger, '~/resume', self._resume_service)
+        self.keyboard = Keyboard.start({' ': self.toggle_paused}) if options.keyboard else None
+        state = 'paused, ' if options.start_paused else ''
+        print(f'Recording to {options.output} ({options.storage}); {state}listening for '
+              f'topics...', flush=True)
         self._discover()
         # Graph polling runs on the steady clock: with use_sim_time, /clock may start only once
         # the recorder subscribed (a player waiting for subscribers).
         self.timer = self.create_timer(options.polling_interval, self._discover,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def toggle_paused(self):
+        """Pause or resume recording (space key)."""
+        self.set_paused(not self._loop.paused)
+
+    def set_paused(self, paused):
+        """Drop (paused) or record what arrives from now on."""
+        if paused != self._loop.paused:
+            self._loop.paused = paused
+            print('Recording paused.' if paused else 'Recording resumed.', flush=True)
+
+    def _pause_service(self, request, response):
+        self.set_paused(True)
+        response.success, response.message = True, 'paused'
+        return response
+
+    def _resume_service(self, request, response):
+        self.set_paused(False)
+        response.success, response.message = True, 'recording'
+        return response
 
     def _wanted(self, topic):
         if topic in self._named:
@@ -204,7 +355,7 @@ class Recorder(Node):
         opts = self.options
         if not (opts.all or (opts.regex and opts.regex.search(topic))):
             return False
-        if opts.exclude and opts.exclude.search(topic):
+        if topic in opts.exclude_topics or (opts.exclude and opts.exclude.search(topic)):
             return False
         return opts.include_hidden or not _hidden(topic)
 
@@ -233,24 +384,23 @@ class Recorder(Node):
         if not register_msg_type(self.writer.typestore, msgtype, _share_dirs()):
             self._refuse(topic, f'no definition (.msg) of {msgtype} found')
             return
-        self._bag.add_topic(topic, msgtype, [offered_qos(p) for p in profiles])
-        self.subscribed[topic] = self.create_subscription(
-            cls, topic, self._callback(topic), subscription_qos(profiles), raw=True)
+        qos = self.options.qos_overrides.get(topic) or subscription_qos(profiles)
+        sub = self.create_subscription(cls, topic, self._loop.taker(topic), qos, raw=True,
+                                       callback_group=self._group)
+        self.subscribed[topic] = sub
+        self._loop.add(topic, msgtype, [offered_qos(p) for p in profiles], sub)
         print(f"Subscribed to topic '{topic}' ({msgtype})", flush=True)
-
-    def _callback(self, topic):
-        def on_message(data):
-            self._bag.write(topic, self.get_clock().now().nanoseconds, data)
-        return on_message
 
     def close_bag(self):
         """Close the bag (idempotent) and print what was recorded; return the counts."""
         if self._closed:
             return self.writer.counts
         self._closed = True
+        if self.keyboard is not None:
+            self.keyboard.stop()
+        counts = self._loop.close()
         for sub in self.subscribed.values():
             self.destroy_subscription(sub)
-        counts = self._bag.close()
         print(f'Recorded {sum(counts.values())} messages to {self.options.output} '
               f'({len(self.writer.files)} file(s)):', flush=True)
         for topic, count in sorted(counts.items()):

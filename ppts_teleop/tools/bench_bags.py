@@ -7,7 +7,9 @@ message arrives: the timing error of message i is
 plus this subscriber's executor), reported as p50/p99 of its absolute deviation from the median;
 ``player_publish_late_*`` is the player's own figure (publish time after its deadline).
 It then runs ``recorder`` in a subprocess while this process publishes 2000 messages at 1 kHz on
-a reliable and on a sensor-data (best effort) topic, and compares sent with recorded counts.
+a reliable and on a sensor-data (best effort) topic, and compares sent with recorded counts;
+``recorder_cpu_cores`` is the recorder's CPU time (from /proc, robust to a busy machine) over
+the publishing window's wall time.
 
 Set ROS_DOMAIN_ID first when other ROS processes run on the machine.
 """
@@ -113,6 +115,12 @@ def bench_player(folder, rate=1.0, seconds=5.0):
     }
 
 
+def _cpu_seconds(pid):
+    """User + system CPU time (s) of process ``pid`` so far, from /proc."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def bench_recorder(folder, count=2000, hz=1000.0):
     """Record ``count`` messages published at ``hz`` on a reliable and a best-effort topic."""
     from geometry_msgs.msg import PoseStamped
@@ -133,6 +141,7 @@ def bench_recorder(folder, count=2000, hz=1000.0):
             time.sleep(0.05)
         time.sleep(0.5)
         msg = PoseStamped()
+        cpu0 = _cpu_seconds(proc.pid)
         start = time.monotonic()
         for k in range(count):
             msg.header.stamp.sec = k
@@ -141,6 +150,7 @@ def bench_recorder(folder, count=2000, hz=1000.0):
             wait = start + (k + 1) / hz - time.monotonic()
             if wait > 0:
                 time.sleep(wait)
+        cores = (_cpu_seconds(proc.pid) - cpu0) / (time.monotonic() - start)
         time.sleep(1.0)
         proc.send_signal(signal.SIGINT)
         status = proc.wait(30)
@@ -151,6 +161,7 @@ def bench_recorder(folder, count=2000, hz=1000.0):
         counts = reader.validate().counts
     return {
         'recorder_exit_status': status,
+        'recorder_cpu_cores': cores,
         'recorder_sent_per_topic': count,
         'recorder_recorded_reliable': counts.get('/bench/rec_reliable', 0),
         'recorder_recorded_sensor': counts.get('/bench/rec_sensor', 0),

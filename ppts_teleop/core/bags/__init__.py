@@ -9,10 +9,10 @@ from ppts_teleop.core.bags.errors import (BagError, CorruptBag, CountMismatch, M
 from ppts_teleop.core.bags.metadata import (FileEntry, metadata_dict, METADATA_VERSION,
                                             TopicEntry, upgrade_metadata, VERSIONS,
                                             write_metadata)
-from ppts_teleop.core.bags.qos import (encode_qos, INFINITE_TIME, make_qos, qos_from_yaml,
-                                       qos_to_yaml)
 from ppts_teleop.core.bags.msgtypes import (is_valid_type_name, jazzy_typestore,
                                             normalize_type_name, register_msg_type)
+from ppts_teleop.core.bags.qos import (encode_qos, INFINITE_TIME, make_qos, qos_from_yaml,
+                                       qos_to_yaml)
 from ppts_teleop.core.bags.reader import BagMessage, BagReader, ReadSummary, STORAGES, TopicInfo
 from ppts_teleop.core.bags.writer import BagWriter, COMPRESSION_MODES
 
