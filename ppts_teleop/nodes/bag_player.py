@@ -1,36 +1,42 @@
-"""Play a rosbag2 bag back with its recorded timing, like ``ros2 bag play``.
+"""Play a rosbag2 bag back with its recorded timing, like ``ros2 bag play`` (Jazzy flags).
 
 Usage::
 
-    bag_player BAG [--rate R] [--loop] [--clock [HZ]] [--start-offset SEC] [--delay SEC]
-               [--topics T ...] [--remap OLD:=NEW ...] [--wait-for-subscribers SEC]
-               [--ros-args ...]
+    bag_player BAG [-r/--rate R] [-l/--loop] [--clock [HZ]] [--start-offset SEC]
+               [-d/--delay SEC] [--topics T ...] [-e/--regex RE] [--exclude-topics T ...]
+               [-x/--exclude-regex RE] [-m/--remap OLD:=NEW ...]
+               [--qos-profile-overrides-path FILE] [-p/--start-paused]
+               [--playback-duration SEC] [--playback-until-sec S | --playback-until-nsec NS]
+               [--read-ahead-queue-size N] [--disable-keyboard-controls]
+               [--wait-for-subscribers SEC] [--ros-args ...]
 
-``BAG`` is a bag folder (with ``metadata.yaml``) or one ``.mcap`` / ``.db3`` file. Messages are
-published as serialized bytes on raw publishers (one per topic, of the recorded type, with the
-recorded reliability and durability), so any type passes through unchanged. Publish times follow
-bag time scaled by ``--rate`` on a monotonic clock. ``--clock`` publishes rosgraph_msgs/Clock on
-``/clock`` from bag time at HZ (default 40, as ros2 bag) and before each message, so nodes with
-``use_sim_time`` follow the bag.
+``BAG`` is a bag folder (with ``metadata.yaml``) or one ``.mcap`` / ``.db3`` file (opened from
+its own summary). Topics whose type is not installed here are skipped with a warning, the rest
+plays (as rosbag2's player); legacy ``pkg/Type`` names are read as ``pkg/msg/Type``. Messages
+are published as serialized bytes on raw publishers with the recorded reliability and
+durability (or the overrides). ``--remap`` rules are rcl remapping rules of the player node.
+``--clock`` publishes /clock from bag time at HZ (default 40) and before each message; a
+recorded /clock is then not played.
 
-The bag is read once before playing and its counts are checked against the metadata; a bag that
-cannot be used exits with status 1 and a message naming the file and the problem. Playback runs
-in the main thread (like rosbag2's play thread: a sleep until each deadline is far more precise
-than a re-armed timer); the node itself spins in a background executor. Exit status 0 when done
-and after Ctrl-C.
+On a terminal: keyboard controls as rosbag2's (space pause/resume, right arrow play the next
+message while paused, up/down arrow rate +/- 0.1) and a one-line progress display; off a
+terminal, neither. A bag that cannot be played exits 1 with one line naming the file and the
+problem; exit status 0 when done and after Ctrl-C.
 """
-import argparse
 import importlib
 import sys
 import threading
 import time
 
+from ppts_teleop.core.bags import BagError, BagReader
+from ppts_teleop.core.bags.playback import (MIN_RATE, playback_end_ns, PlaybackClock,
+                                            progress_line, RATE_STEP, select_topics)
+from ppts_teleop.nodes.bag_keys import Keyboard
+from ppts_teleop.nodes.bag_play_args import parse_args, PlayOptions, split_ros_args
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
-
-from ppts_teleop.core.bag_io import BagError, BagReader
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = ['BagPlayer', 'PlayOptions', 'message_class', 'playback_qos', 'parse_args',
            'split_ros_args', 'main']
@@ -39,6 +45,8 @@ __all__ = ['BagPlayer', 'PlayOptions', 'message_class', 'playback_qos', 'parse_a
 PLAY_DEPTH = 1000
 #: Publish-time samples kept for the timing line printed at the end.
 MAX_LATENESS_SAMPLES = 1_000_000
+#: Refresh period of the progress line (s).
+PROGRESS_PERIOD = 0.1
 
 
 def message_class(msgtype):
@@ -72,64 +80,6 @@ def playback_qos(profiles):
                       durability=durability)
 
 
-class PlayOptions:
-    """Parsed command line of the player (see :func:`parse_args`)."""
-
-    def __init__(self, ns):
-        self.bag = ns.bag
-        self.rate = ns.rate
-        self.loop = ns.loop
-        self.clock_hz = ns.clock
-        self.start_offset = ns.start_offset
-        self.delay = ns.delay
-        self.topics = ns.topics
-        self.remap = dict(ns.remap)
-        self.wait_for_subscribers = ns.wait_for_subscribers
-
-
-def _remap_rule(text):
-    old, sep, new = text.partition(':=')
-    if not sep or not old or not new:
-        raise argparse.ArgumentTypeError(f'remap rule must be OLD:=NEW, got {text!r}')
-    return old, new
-
-
-def _positive(text):
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f'must be > 0, got {text}')
-    return value
-
-
-def _non_negative(text):
-    value = float(text)
-    if not value >= 0.0:
-        raise argparse.ArgumentTypeError(f'must be >= 0, got {text}')
-    return value
-
-
-def parse_args(argv):
-    """Parse the player command line (ROS arguments already removed)."""
-    parser = argparse.ArgumentParser(prog='bag_player', description='Play back a rosbag2 bag.')
-    parser.add_argument('bag', help='bag folder with metadata.yaml, or a .mcap / .db3 file')
-    parser.add_argument('-r', '--rate', type=_positive, default=1.0,
-                        help='rate at which to play back messages (default 1.0)')
-    parser.add_argument('-l', '--loop', action='store_true', help='play in a loop until Ctrl-C')
-    parser.add_argument('--clock', type=_positive, nargs='?', const=40.0, default=None,
-                        metavar='HZ', help='publish /clock from bag time at HZ (default 40)')
-    parser.add_argument('--start-offset', type=_non_negative, default=0.0, metavar='SEC',
-                        help='start playing SEC seconds into the bag')
-    parser.add_argument('-d', '--delay', type=_non_negative, default=0.0, metavar='SEC',
-                        help='sleep SEC seconds before playing (each loop)')
-    parser.add_argument('--topics', nargs='+', default=None, metavar='TOPIC',
-                        help='play only these topics')
-    parser.add_argument('-m', '--remap', nargs='+', type=_remap_rule, default=[],
-                        metavar='OLD:=NEW', help='publish topic OLD as NEW')
-    parser.add_argument('--wait-for-subscribers', type=_non_negative, default=0.0,
-                        metavar='SEC', help='wait up to SEC for a subscriber on each topic')
-    return PlayOptions(parser.parse_args(argv))
-
-
 class BagPlayer(Node):
     """Publishers for the topics of an open bag, and the timed playback loop (:meth:`play`)."""
 
@@ -137,25 +87,30 @@ class BagPlayer(Node):
         super().__init__('bag_player')
         self.bag = bag
         self.options = options
-        self.topics = sorted(bag.topics if options.topics is None
-                             else [t for t in bag.topics if t in set(options.topics)])
+        self.topics = select_topics(bag.topics, options.topics, options.exclude_topics,
+                                    options.exclude_regex, options.regex,
+                                    clock_published=options.clock_hz is not None)
         self.publishers_by_topic = {}
         for topic in self.topics:
             info = bag.topics[topic]
+            qos = options.qos_overrides.get(topic) or playback_qos(info.qos)
             self.publishers_by_topic[topic] = self.create_publisher(
-                message_class(info.msgtype), options.remap.get(topic, topic),
-                playback_qos(info.qos))
+                message_class(info.msgtype), topic, qos)
         self.clock_publisher = None
         if options.clock_hz is not None:
             from rosgraph_msgs.msg import Clock
             self._clock_type = Clock
             self.clock_publisher = self.create_publisher(
                 Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
-        self.published = {topic: 0 for topic in self.topics}
-        self.read = {topic: 0 for topic in self.topics}
+        self.published = dict.fromkeys(self.topics, 0)
+        self.read = dict.fromkeys(self.topics, 0)
         self.clock_ticks = 0
         self.loops = 0
         self.lateness = []
+        self.clock = None
+        self._lock = threading.Lock()
+        self._next = False
+        self._paused_next_pass = options.start_paused
 
     def _publish_clock(self, bag_ns):
         msg = self._clock_type()
@@ -172,50 +127,91 @@ class BagPlayer(Node):
             time.sleep(0.02)
         return sum(pub.get_subscription_count() > 0 for pub in self.publishers_by_topic.values())
 
-    def play_once(self, stop: threading.Event):
+    # Keyboard actions (rosbag2: space, right arrow, up / down arrow).
+    def toggle_paused(self):
+        """Pause or resume playback."""
+        with self._lock:
+            clock, now = self.clock, time.monotonic()
+            if clock is None:
+                self._paused_next_pass = not self._paused_next_pass
+            elif clock.paused:
+                clock.resume(now)
+            else:
+                clock.pause(now)
+
+    def play_next(self):
+        """While paused, publish the next message now."""
+        with self._lock:
+            if self.clock is not None and self.clock.paused:
+                self._next = True
+
+    def change_rate(self, step):
+        """Change the rate by ``step`` (not below :data:`MIN_RATE`)."""
+        with self._lock:
+            clock = self.clock
+            rate = max(MIN_RATE, round((clock.rate if clock else self.options.rate) + step, 6))
+            if clock is not None:
+                clock.set_rate(rate, time.monotonic())
+            self.options.rate = rate
+
+    def _take_next(self):
+        with self._lock:
+            wanted, self._next = self._next, False
+        return wanted
+
+    def play_once(self, stop: threading.Event, progress=None):
         """Play the bag once (from ``--start-offset``); return False if ``stop`` was set."""
         opts = self.options
         start_ns = self.bag.summary.first_ns + int(round(opts.start_offset * 1e9))
+        end_ns = playback_end_ns(start_ns, opts.playback_duration, opts.playback_until_ns)
         period = None if self.clock_publisher is None else 1.0 / opts.clock_hz
-        t0 = time.monotonic()
-        next_tick = t0
-
-        def deadline(bag_ns):
-            return t0 + (bag_ns - start_ns) / 1e9 / opts.rate
-
-        def bag_now():
-            return start_ns + int((time.monotonic() - t0) * opts.rate * 1e9)
-
+        with self._lock:
+            clock = self.clock = PlaybackClock(start_ns, time.monotonic(), opts.rate,
+                                               self._paused_next_pass)
+            self._paused_next_pass = False
+        next_tick = time.monotonic()
+        last_shown = 0.0
         for msg in self.bag.messages(self.topics, start_ns=start_ns):
+            if end_ns is not None and msg.timestamp > end_ns:
+                break
             self.read[msg.topic] += 1
-            due = deadline(msg.timestamp)
+            jumped = False
             while True:
                 now = time.monotonic()
                 if stop.is_set():
                     return False
-                if period is not None and next_tick <= now:
-                    self._publish_clock(min(bag_now(), msg.timestamp))
+                if progress is not None and now - last_shown >= PROGRESS_PERIOD:
+                    progress(clock.now(now), clock.rate, clock.paused)
+                    last_shown = now
+                if clock.paused and self._take_next():
+                    with self._lock:
+                        clock.jump(msg.timestamp, now)
+                    jumped = True
+                    break
+                if period is not None and next_tick <= now and not clock.paused:
+                    self._publish_clock(min(clock.now(now), msg.timestamp))
                     next_tick += period * max(1, int((now - next_tick) / period) + 1)
                     continue
-                wake = due if period is None else min(due, next_tick)
-                if wake <= now:
+                due = clock.wall_time(msg.timestamp)
+                if due <= now:
                     break
-                stop.wait(min(wake - now, 0.1))
+                wake = due if period is None else min(due, next_tick)
+                stop.wait(min(wake - now, 0.05))
             if period is not None:
                 self._publish_clock(msg.timestamp)
             self.publishers_by_topic[msg.topic].publish(msg.data)
             self.published[msg.topic] += 1
-            if len(self.lateness) < MAX_LATENESS_SAMPLES:
+            if not jumped and len(self.lateness) < MAX_LATENESS_SAMPLES:
                 self.lateness.append(time.monotonic() - due)
         self.loops += 1
         return True
 
-    def play(self, stop: threading.Event):
+    def play(self, stop: threading.Event, progress=None):
         """Play once, or until ``stop`` with ``--loop``."""
         while not stop.is_set():
             if self.options.delay:
                 stop.wait(self.options.delay)
-            if not self.play_once(stop) or not self.options.loop:
+            if not self.play_once(stop, progress) or not self.options.loop:
                 break
 
 
@@ -232,10 +228,11 @@ def _report(player, bag, finished):
         print(f'Publish time after bag time / rate: p50 {p50:.3f} ms, p99 {p99:.3f} ms, '
               f'max {late[-1] * 1e3:.3f} ms', flush=True)
     for topic in player.topics:
-        name = opts.remap.get(topic, topic)
+        name = player.publishers_by_topic[topic].topic_name
         shown = topic if name == topic else f'{topic} -> {name}'
         print(f'  {shown}: {player.published[topic]}', flush=True)
-    whole = finished and opts.start_offset == 0.0 and player.loops >= 1
+    whole = (finished and opts.start_offset == 0.0 and player.loops >= 1
+             and opts.playback_duration < 0 and opts.playback_until_ns < 0)
     if whole:
         expected = {t: bag.topics[t].count * player.loops for t in player.topics}
         if all(player.read[t] == expected[t] for t in player.topics):
@@ -246,9 +243,14 @@ def _report(player, bag, finished):
 
 
 def open_checked(path):
-    """Open and validate the bag at ``path`` for playback (types must be importable here)."""
-    bag = BagReader(path, is_known=lambda msgtype: message_class(msgtype) is not None)
+    """Open and validate the bag at ``path``; topics of types not installed here are skipped."""
+    bag = BagReader(path, is_known=lambda msgtype: message_class(msgtype) is not None,
+                    skip_unknown=True)
     try:
+        for topic, reason in sorted(bag.skipped.items()):
+            print(f"[WARN] Ignoring a topic '{topic}', reason: {reason}.", flush=True)
+        if not bag.topics:
+            raise BagError(f'{path}: nothing to play (no topic of a type installed here)')
         summary = bag.validate()
     except BaseException:
         bag.close()
@@ -259,26 +261,30 @@ def open_checked(path):
     return bag
 
 
-def split_ros_args(args):
-    """Split a command line into (player arguments, arguments for ``rclpy.init``).
+def _remap_args(rules):
+    """``--ros-args -r RULE ...`` for rclpy.init (empty without rules)."""
+    out = ['--ros-args']
+    for rule in rules:
+        out += ['-r', rule]
+    return out if rules else []
 
-    Only ``--ros-args ... [--]`` sections go to rclpy: ``--remap OLD:=NEW`` values must not be
-    taken for (deprecated) ROS remapping rules, as :func:`rclpy.utilities.remove_ros_args`
-    would (it drops every ``a:=b``). The second list keeps the program name first.
-    """
-    args = list(args)
-    own, ros, inside = [], args[:1], False
-    for arg in args[1:]:
-        if arg == '--ros-args':
-            inside = True
-            ros.append(arg)
-        elif inside and arg == '--':
-            inside = False
-        elif inside:
-            ros.append(arg)
-        else:
-            own.append(arg)
-    return own, ros
+
+class _Progress:
+    """The one-line progress display (terminal only), rewritten in place."""
+
+    def __init__(self, player):
+        self.player = player
+
+    def __call__(self, bag_ns, rate, paused):
+        bag = self.player.bag
+        line = progress_line(bag_ns, bag.summary.first_ns, bag.summary.last_ns, rate, paused)
+        sys.stdout.write(f'\r{line}\x1b[K')
+        sys.stdout.flush()
+
+    @staticmethod
+    def end():
+        sys.stdout.write('\n')
+        sys.stdout.flush()
 
 
 def main(args=None):
@@ -292,16 +298,18 @@ def main(args=None):
         sys.exit(1)
     except KeyboardInterrupt:
         sys.exit(0)
-    if options.topics is not None:
-        unknown = sorted(set(options.topics) - set(bag.topics))
+    for name, wanted in (('--topics', options.topics),
+                         ('--exclude-topics', options.exclude_topics)):
+        unknown = sorted(set(wanted or ()) - set(bag.topics) - set(bag.skipped))
         if unknown:
-            print(f'[WARN] topics not in {options.bag}: {unknown}', flush=True)
-    rclpy.init(args=args)
-    player = None
+            print(f'[WARN] {name}: not in {options.bag}: {unknown}', flush=True)
+    rclpy.init(args=args + _remap_args(options.remap))
+    player = keyboard = progress = None
     executor = SingleThreadedExecutor()
     stop = threading.Event()
     finished = False
     spinner = None
+    status = 0
     try:
         player = BagPlayer(bag, options)
         executor.add_node(player)
@@ -309,12 +317,24 @@ def main(args=None):
         spinner.start()
         if options.wait_for_subscribers:
             player.wait_for_subscribers(options.wait_for_subscribers)
-        player.play(stop)
+        if options.keyboard:
+            keyboard = Keyboard.start({' ': player.toggle_paused, 'right': player.play_next,
+                                       'up': lambda: player.change_rate(RATE_STEP),
+                                       'down': lambda: player.change_rate(-RATE_STEP)})
+        progress = _Progress(player) if sys.stdout.isatty() else None
+        player.play(stop, progress)
         finished = not stop.is_set()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except BagError as exc:
+        print(f'\n[ERROR] {exc}', file=sys.stderr, flush=True)
+        status = 1
     finally:
         stop.set()
+        if keyboard is not None:
+            keyboard.stop()
+        if progress is not None:
+            progress.end()
         if player is not None:
             _report(player, bag, finished)
         if spinner is not None:
@@ -324,7 +344,7 @@ def main(args=None):
         executor.shutdown(timeout_sec=0.5)
         bag.close()
         rclpy.try_shutdown()
-    sys.exit(0)
+    sys.exit(status)
 
 
 def _spin(executor, stop):

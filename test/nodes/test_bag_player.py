@@ -158,18 +158,56 @@ def _count_mismatch(tmp_path):
     return tmp_path / 'b', 'announces 28 messages on /p/pose, the bag holds 25'
 
 
-def _unknown_type(tmp_path):
+def _ros1(tmp_path):
+    (tmp_path / 'old.bag').write_bytes(b'#ROSBAG V2.0\n' + bytes(64))
+    return tmp_path / 'old.bag', 'a ROS 1 bag'
+
+
+def _empty_file(tmp_path):
+    (tmp_path / 'e.mcap').write_bytes(b'')
+    return tmp_path / 'e.mcap', 'the file is empty'
+
+
+def _nothing_installed(tmp_path):
     make_bag(tmp_path / 'b', 'mcap', seconds=0.5)
     path = tmp_path / 'b' / 'metadata.yaml'
-    text = path.read_text().replace('std_msgs/msg/String', 'std_msgs/msg/NoSuchType')
-    path.write_text(text)
-    return tmp_path / 'b', "unknown message type 'std_msgs/msg/NoSuchType'"
+    path.write_text(path.read_text().replace('std_msgs/msg/String', 'std_msgs/msg/NoSuch')
+                    .replace('geometry_msgs/msg/PoseStamped', 'geometry_msgs/msg/NoSuch'))
+    return tmp_path / 'b', 'nothing to play'
 
 
-@pytest.mark.parametrize('case', [_missing_metadata, _corrupt, _count_mismatch, _unknown_type])
+@pytest.mark.parametrize('case', [_missing_metadata, _corrupt, _count_mismatch, _ros1,
+                                  _empty_file, _nothing_installed])
 def test_unusable_bag_exits_nonzero_with_its_reason(start, tmp_path, case):
     path, reason = case(tmp_path)
     player = start('bag_player', [path])
     assert player.wait(30) == 1
     out = player.output()
     assert '[ERROR]' in out and reason in out and str(path) in out
+    assert 'Traceback' not in out
+
+
+def test_skips_uninstalled_types_plays_legacy_names_and_single_files(start, tmp_path):
+    bag = tmp_path / 'b'
+    written = make_bag(bag, 'sqlite3', seconds=0.5)
+    path = bag / 'metadata.yaml'
+    # One topic of a type not installed here, the other under its legacy name pkg/Type.
+    path.write_text(path.read_text().replace('std_msgs/msg/String', 'std_msgs/msg/NoSuchType')
+                    .replace('geometry_msgs/msg/PoseStamped', 'geometry_msgs/PoseStamped'))
+    single = tmp_path / 'single'
+    make_bag(single, 'mcap', seconds=0.5)
+    poses_sent = [t for topic, t in written if topic == '/p/pose']
+    for source in (bag, single / 'single_0.mcap'):
+        with Probe('player_probe') as probe:
+            poses = probe.subscribe('/p/pose', PoseStamped, qos=RELIABLE)
+            player = start('bag_player', [source, '--rate', '4', *PLAY])
+            assert player.wait(60) == 0, player.output()
+            wait_for(lambda: len(poses) >= len(poses_sent), 5.0)
+        assert [stamp_ns(m) for _, m in poses] == poses_sent
+        out = player.output()
+        if source == bag:
+            assert "[WARN] Ignoring a topic '/p/chat', reason: has unknown message type " \
+                "'std_msgs/msg/NoSuchType'." in out
+            assert 'Playback finished: 25 messages' in out
+        else:
+            assert 'Playback finished: 30 messages' in out
