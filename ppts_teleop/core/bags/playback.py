@@ -66,7 +66,7 @@ class PlaybackClock:
 
     def jump(self, bag_ns, wall):
         """Set bag time to ``bag_ns`` at ``wall`` (after "play next" while paused)."""
-        self._bag_a, self._wall_a = max(self._bag_a, int(bag_ns)), float(wall)
+        self._bag_a, self._wall_a = max(self.now(wall), int(bag_ns)), float(wall)
 
 
 def select_topics(topics, only=None, exclude=(), exclude_regex='', regex='',

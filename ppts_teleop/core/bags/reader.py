@@ -118,6 +118,8 @@ class BagReader:
             reader = Reader(path)
             reader.open()
         except Exception as exc:  # storage back ends raise their own types (apsw, struct)
+            if 'Serialization format' in str(exc):
+                raise UnsupportedBag(f'{path}: {exc} Only cdr is.') from None
             raise CorruptBag(f'{self._culprit(path)}: cannot open the bag: {exc}') from None
         self._reader = reader
         try:
@@ -149,9 +151,9 @@ class BagReader:
         except Exception:  # a broken metadata file is reported by the reader with its reason
             return []
 
-    def _unusable(self, topic, count, reason, error=UnknownMessageType):
+    def _unusable(self, topic, count, reason):
         if not self._skip_unknown:
-            raise error(f'{self.path}: topic {topic} {reason}')
+            raise UnknownMessageType(f'{self.path}: topic {topic} {reason}')
         self.skipped[topic] = reason
         self._skipped_counts[topic] = count
 
@@ -165,12 +167,6 @@ class BagReader:
             if info.msgtype is None:
                 types = sorted({conn.msgtype for conn in info.connections})
                 self._unusable(topic, info.msgcount, f'has several types {types}')
-                continue
-            fmt = {getattr(conn.ext, 'serialization_format', 'cdr') for conn in info.connections}
-            if fmt != {'cdr'}:
-                self._unusable(topic, info.msgcount,
-                               f'has serialization format {sorted(fmt)}; only cdr is supported',
-                               UnsupportedBag)
                 continue
             msgtype = normalize_type_name(info.msgtype)
             if not is_valid_type_name(msgtype):

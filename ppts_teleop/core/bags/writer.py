@@ -17,6 +17,7 @@ from ppts_teleop.core.bags.msgtypes import is_valid_type_name, jazzy_typestore
 from ppts_teleop.core.bags.reader import STORAGES
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
 __all__ = ['BagWriter', 'COMPRESSION_MODES']
 
@@ -120,8 +121,8 @@ class BagWriter:
         writer = Writer(self.path / name, version=9 if self.version >= 9 else 8,
                         storage_plugin=_PLUGINS[self.storage])
         if self.compression_mode:
-            writer.set_compression(Writer.CompressionMode[self.compression_mode.upper()],
-                                   Writer.CompressionFormat.ZSTD)
+            writer.set_compression(CompressionMode[self.compression_mode.upper()],
+                                   CompressionFormat.ZSTD)
         writer.open()
         split = _Split(name, writer)
         for topic in self.topics.values():
