@@ -16,7 +16,7 @@ def test_unknown_type_is_skipped_on_request_and_the_rest_reads(tmp_path):
     rewrite_metadata(tmp_path / 'b',
                      lambda info: edit_topic(info, '/chat', type='std_msgs/msg/NoSuch'))
     known = set(bags.jazzy_typestore().fielddefs)
-    with pytest.raises(bags.UnknownMessageType, match="/chat has unknown message type"):
+    with pytest.raises(bags.UnknownMessageType, match='/chat has unknown message type'):
         bags.BagReader(tmp_path / 'b', is_known=known.__contains__)
     with bags.BagReader(tmp_path / 'b', is_known=known.__contains__,
                         skip_unknown=True) as reader:

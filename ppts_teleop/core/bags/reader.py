@@ -90,6 +90,8 @@ class BagReader:
         self.end_ns = 0
         self.metadata_count = 0
         self.compression = ('', '')
+        self.ros_distro = ''
+        self.listed = []
         self.summary: Optional[ReadSummary] = None
         self._skip_unknown = skip_unknown
         self._skipped_counts = {}
@@ -162,6 +164,11 @@ class BagReader:
         self.storage = 'mcap' if self._storage_files()[0].suffix == '.mcap' else 'sqlite3'
         self.files = [str(file) for file in self._storage_files()]
         self.compression = (reader.compression_format or '', reader.compression_mode or '')
+        self.ros_distro = reader.ros_distro or ''
+        self.listed = [TopicInfo(topic, normalize_type_name(info.msgtype or '?'), info.msgcount,
+                                 (), info.connections[0].ext.serialization_format
+                                 if info.connections else 'cdr')
+                       for topic, info in reader.topics.items()]
         store = None
         for topic, info in reader.topics.items():
             if info.msgtype is None:

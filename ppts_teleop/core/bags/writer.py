@@ -170,6 +170,22 @@ class BagWriter:
         split.last_ns = timestamp
         self.topics[topic].count += 1
 
+    def flush(self):
+        """Put what was written so far on disk, readable after a kill (see ``reindex``).
+
+        MCAP: the pending chunk is closed and written; sqlite3: the transaction is committed.
+        """
+        split = self._split
+        if split is None or self._closed:
+            return
+        storage = split.writer.storage
+        if self.storage == 'mcap':
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+        else:
+            storage.conn.commit()
+
     def close(self):
         """Close the storage file and write ``metadata.yaml``; return the counts per topic."""
         if self._closed:
