@@ -15,6 +15,8 @@ EXECUTABLES = {
     'remote_composed': 'ppts_teleop.nodes.remote_composed:main',
     'recorder': 'ppts_teleop.nodes.recorder:main',
     'bag_player': 'ppts_teleop.nodes.bag_player:main',
+    'bag_info': 'ppts_teleop.nodes.bag_info:main',
+    'bag_reindex': 'ppts_teleop.nodes.bag_reindex:main',
     'paper_results': 'ppts_teleop.tools.paper_results:main',
     'teleop_demo': 'ppts_teleop.tools.teleop_demo:main',
     'replay': 'ppts_teleop.tools.replay:main',

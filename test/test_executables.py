@@ -29,6 +29,8 @@ TOOL_ARGS = {
     'replay': lambda tmp: [REPO / 'bags' / 'circle_steady', '--out', tmp / 'replay'],
     'recorder': lambda tmp: ['--all', '-o', tmp / 'bag'],
     'bag_player': lambda tmp: [harness.make_test_bag(tmp / 'play', seconds=60.0)],
+    'bag_info': lambda tmp: [REPO / 'bags' / 'circle_steady'],
+    'bag_reindex': lambda tmp: [harness.make_test_bag(tmp / 'reindex')],
 }
 
 

@@ -20,7 +20,8 @@ never runs). One thread takes every pending message of every subscription each
 as-is: no callback, no deserialization, no per-message clock call. Stamps are the middleware's
 receive times (system clock); with ``use_sim_time`` the node clock at the take, as rosbag2
 stamps with ``node->now()``. That thread alone owns the bag (sqlite3 connections are bound to
-the thread that made them).
+the thread that made them). Every :data:`FLUSH_PERIOD` what was written goes to disk, so a
+SIGKILLed recording keeps everything up to then: ``bag_reindex`` finishes it (metadata.yaml).
 
 As ``ros2 bag record --all``, ``--all`` records ``/rosout`` and ``/parameter_events`` of the
 other nodes too; hidden topics only with ``--include-hidden-topics``. The recorder has no rosout
@@ -62,6 +63,8 @@ RECORD_DEPTH = 1000
 #: Period of the take-and-write loop (s); with sim time, a shorter one (stamps at the take).
 DRAIN_PERIOD = 0.02
 DRAIN_PERIOD_SIM_TIME = 0.002
+#: Period (s) at which what was written goes to disk: a SIGKILL loses at most this much.
+FLUSH_PERIOD = 0.25
 
 
 class RecordOptions:
@@ -241,6 +244,7 @@ class _TakeLoop:
 
     def _run(self):
         period = DRAIN_PERIOD_SIM_TIME if self._sim_time else DRAIN_PERIOD
+        flushed = time.monotonic()
         while True:
             stopping = self._stop.wait(period)
             while not self._commands.empty():
@@ -254,6 +258,12 @@ class _TakeLoop:
                 self._write(self._take())
             except Exception as exc:  # reported; the other messages are still recorded
                 self._report(exc)
+            if time.monotonic() - flushed >= FLUSH_PERIOD:
+                flushed = time.monotonic()
+                try:
+                    self.writer.flush()
+                except Exception as exc:  # reported; recording goes on
+                    self._report(exc)
             if stopping:
                 break
         try:

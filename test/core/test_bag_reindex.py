@@ -32,7 +32,8 @@ def test_reindex_writes_the_metadata_of_a_split_folder_that_has_none(tmp_path, s
 
 def by_name(meta):
     """Topics of a metadata mapping, sorted by name."""
-    return sorted(meta['topics_with_message_count'], key=lambda item: item['topic_metadata']['name'])
+    return sorted(meta['topics_with_message_count'],
+                  key=lambda item: item['topic_metadata']['name'])
 
 
 def killed_copy(tmp_path, storage, flushed, unflushed):

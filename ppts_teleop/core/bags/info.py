@@ -38,7 +38,7 @@ def _is_service_event(topic):
 
 
 def format_info(files, size, storage, ros_distro, start_ns, duration_ns, topics):
-    """Build the text of ``ros2 bag info``; ``topics`` are TopicInfo (name, type, count, format)."""
+    """Build the text of ``ros2 bag info``; ``topics``: TopicInfo (name, type, count, format)."""
     services = [t for t in topics if _is_service_event(t)]
     plain = [t for t in topics if not _is_service_event(t)]
     lines = ['', 'Files:             ' + (files[0] if files else '')]
