@@ -3,10 +3,12 @@
 Exit status 0; 1 with one line naming the file and the problem when the bag cannot be read.
 """
 import argparse
+import signal
 import sys
 
 from ppts_teleop.core.bags import BagError
 from ppts_teleop.core.bags.info import bag_info
+from rclpy.utilities import remove_ros_args
 
 __all__ = ['main']
 
@@ -15,12 +17,15 @@ def main(args=None):
     """Entry point of ``ros2 run ppts_teleop bag_info``."""
     parser = argparse.ArgumentParser(prog='bag_info', description='Print information on a bag.')
     parser.add_argument('bag', help='bag folder with metadata.yaml, or a .mcap / .db3 file')
-    ns = parser.parse_args(sys.argv[1:] if args is None else args)
+    ns = parser.parse_args(remove_ros_args(sys.argv if args is None else ['', *args])[1:])
     try:
         text = bag_info(ns.bag)
     except BagError as exc:
         print(f'[ERROR] {exc}', file=sys.stderr, flush=True)
         sys.exit(1)
+    except KeyboardInterrupt:
+        sys.exit(0)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # done: a late Ctrl-C changes nothing
     print(text, end='', flush=True)
     sys.exit(0)
 

@@ -5,10 +5,12 @@ closed, keeping every message it had put on disk. Exit status 0; 1 with one line
 folder and the problem.
 """
 import argparse
+import signal
 import sys
 
 from ppts_teleop.core.bags import BagError, METADATA_VERSION, VERSIONS
 from ppts_teleop.core.bags.reindex import reindex
+from rclpy.utilities import remove_ros_args
 
 __all__ = ['main']
 
@@ -20,12 +22,15 @@ def main(args=None):
     parser.add_argument('bag', help='bag folder (split files .mcap or .db3)')
     parser.add_argument('--version', type=int, choices=list(VERSIONS), default=METADATA_VERSION,
                         help='metadata version to write (default %(default)s, as Jazzy)')
-    ns = parser.parse_args(sys.argv[1:] if args is None else args)
+    ns = parser.parse_args(remove_ros_args(sys.argv if args is None else ['', *args])[1:])
     try:
         info = reindex(ns.bag, ns.version)
     except BagError as exc:
         print(f'[ERROR] {exc}', file=sys.stderr, flush=True)
         sys.exit(1)
+    except KeyboardInterrupt:
+        sys.exit(0)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # done: a late Ctrl-C changes nothing
     print(f"Wrote {ns.bag}/metadata.yaml: {len(info['relative_file_paths'])} file(s), "
           f"{info['message_count']} messages on {len(info['topics_with_message_count'])} "
           f'topics.', flush=True)

@@ -2,6 +2,7 @@
 import time
 
 from harness import wait_for
+from ppts_teleop.core.bags import BagReader
 import pytest
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
@@ -9,22 +10,20 @@ from ros_probe import Probe
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from ppts_teleop.core.bags import BagReader
-
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 RELIABLE = QoSProfile(depth=1000)
 
 
 def recorded_texts(bag, topic):
-    """The std_msgs/String texts recorded on ``topic``, in bag order."""
+    """Return the std_msgs/String texts recorded on ``topic``, in bag order."""
     with BagReader(bag) as reader:
         reader.validate()
         return [deserialize_message(m.data, String).data for m in reader.messages([topic])]
 
 
 def start_recording(start, probe, bag, extra=()):
-    """A recorder of /k/chat and a matched publisher on it."""
+    """Start a recorder of /k/chat; return it and a matched publisher on it."""
     pub = probe.publisher('/k/chat', String, qos=RELIABLE)
     rec = start('recorder', ['--topics', '/k/chat', '-o', bag, *extra])
     assert rec.wait_output("Subscribed to topic '/k/chat'", 30.0), rec.output()
@@ -33,8 +32,7 @@ def start_recording(start, probe, bag, extra=()):
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
-def test_sigkilled_recording_is_kept_up_to_the_kill_after_bag_reindex(start, tmp_path,
-                                                                       storage):
+def test_sigkilled_recording_is_kept_up_to_the_kill_after_reindex(start, tmp_path, storage):
     bag = tmp_path / 'killed'
     with Probe('kill_probe') as probe:
         rec, pub = start_recording(start, probe, bag, ['-s', storage])
