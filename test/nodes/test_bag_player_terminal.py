@@ -15,7 +15,7 @@ from ros_probe import Probe
 from std_msgs.msg import String
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'core'))
-from test_bag_io import string_bytes  # noqa: E402,I100
+from test_bag_io import string_bytes  # noqa: E402,I100,I202
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
