@@ -14,12 +14,12 @@ from the graph, polled every ``--polling-interval`` for topics that appear later
 subscription matches its publishers' reliability and durability (best effort if any publisher
 is, transient local only if all are) unless overridden; the offered profiles go to the bag.
 
-Cheap by design: the executor never sees the recording subscriptions (their callback group
-never runs). One thread takes every pending message of every subscription each
-:data:`DRAIN_PERIOD` (the DDS queue holds them, :data:`RECORD_DEPTH` deep) and writes the batch
-as-is: no callback, no deserialization, no per-message clock call. Stamps are the middleware's
-receive times (system clock); with ``use_sim_time`` the node clock at the take, as rosbag2
-stamps with ``node->now()``. That thread alone owns the bag (sqlite3 connections are bound to
+Cheap by design: no executor sees the recording subscriptions (:attr:`Recorder.subscriptions`
+leaves them out, for any executor, EventsExecutor included). One thread takes every pending
+message of every subscription each :data:`DRAIN_PERIOD` (the DDS queue holds them,
+:data:`RECORD_DEPTH` deep) and writes the batch as-is: no callback, no deserialization, no
+per-message clock call. Stamps are the middleware's receive times (system clock); with
+``use_sim_time`` the node clock at the take, as rosbag2 stamps with ``node->now()``. That thread alone owns the bag (sqlite3 connections are bound to
 the thread that made them). Every :data:`FLUSH_PERIOD` what was written goes to disk, so a
 SIGKILLed recording keeps everything up to then: ``bag_reindex`` finishes it (metadata.yaml).
 
@@ -32,7 +32,6 @@ On Ctrl-C the bag is closed and valid, its per-topic counts (printed) equal the 
 the process exits 0. An output folder that exists already, or bad options, exit 2.
 """
 import argparse
-import collections
 import os
 from pathlib import Path
 import queue
@@ -216,17 +215,10 @@ class _TakeLoop:
         self._clock = clock
         self._sim_time = sim_time
         self._subs = []
-        self._handed = collections.deque()
         self._commands = queue.SimpleQueue()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name='bag_writer', daemon=True)
         self._thread.start()
-
-    def taker(self, topic):
-        """Return a callback for an executor that ignores callback groups: it queues."""
-        def on_message(data):
-            self._handed.append((time.time_ns(), topic, data))
-        return on_message
 
     def add(self, topic, msgtype, qos, subscription):
         """Declare a topic in the bag, then take from ``subscription`` (in the loop thread)."""
@@ -273,9 +265,6 @@ class _TakeLoop:
 
     def _take(self):
         batch = []
-        handed = self._handed
-        while handed:
-            batch.append(handed.popleft())
         for topic, sub in self._subs:
             handle, msg_type = sub.handle, sub.msg_type
             with handle:
@@ -339,6 +328,12 @@ class Recorder(Node):
         self.timer = self.create_timer(options.polling_interval, self._discover,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    @property
+    def subscriptions(self):
+        """Subscriptions an executor serves: not the recording ones (the take loop's)."""
+        group = getattr(self, '_group', None)
+        return [sub for sub in super().subscriptions if sub.callback_group is not group]
+
     def toggle_paused(self):
         """Pause or resume recording (space key)."""
         self.set_paused(not self._loop.paused)
@@ -395,7 +390,7 @@ class Recorder(Node):
             self._refuse(topic, f'no definition (.msg) of {msgtype} found')
             return
         qos = self.options.qos_overrides.get(topic) or subscription_qos(profiles)
-        sub = self.create_subscription(cls, topic, self._loop.taker(topic), qos, raw=True,
+        sub = self.create_subscription(cls, topic, _taken_by_the_loop, qos, raw=True,
                                        callback_group=self._group)
         self.subscribed[topic] = sub
         self._loop.add(topic, msgtype, [offered_qos(p) for p in profiles], sub)
@@ -421,6 +416,10 @@ class Recorder(Node):
         """Close the bag first, then the node."""
         self.close_bag()
         super().destroy_node()
+
+
+def _taken_by_the_loop(data):
+    """Do nothing: no executor sees the recording subscriptions (the take loop drains them)."""
 
 
 def main(args=None):
