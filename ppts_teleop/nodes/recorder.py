@@ -20,8 +20,9 @@ message of every subscription each :data:`DRAIN_PERIOD` (the DDS queue holds the
 :data:`RECORD_DEPTH` deep) and writes the batch as-is: no callback, no deserialization, no
 per-message clock call. Stamps are the middleware's receive times (system clock); with
 ``use_sim_time`` the node clock at the take, as rosbag2 stamps with ``node->now()``. That
-thread alone owns the bag (sqlite3 connections are bound to the thread that made them). Every :data:`FLUSH_PERIOD` what was written goes to disk, so a
-SIGKILLed recording keeps everything up to then: ``bag_reindex`` finishes it (metadata.yaml).
+thread alone owns the bag (sqlite3 connections are bound to the thread that made them).
+Every :data:`FLUSH_PERIOD` what was written goes to disk, so a SIGKILLed recording keeps
+everything up to then: ``bag_reindex`` finishes it (metadata.yaml).
 
 As ``ros2 bag record --all``, ``--all`` records ``/rosout`` and ``/parameter_events`` of the
 other nodes too; hidden topics only with ``--include-hidden-topics``. The recorder has no rosout
