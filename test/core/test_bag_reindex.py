@@ -114,3 +114,13 @@ def test_reindex_refuses_folders_without_storage_files(tmp_path):
         reindex(tmp_path / 'e')
     with pytest.raises(bags.MissingMetadata, match='no such bag folder'):
         reindex(Path(tmp_path / 'none'))
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_info_of_a_single_storage_file_without_metadata(tmp_path, storage):
+    make_bag(tmp_path / 'b', storage)
+    file = tmp_path / 'b' / f'b_0{bags.STORAGES[storage]}'
+    (tmp_path / 'b' / 'metadata.yaml').unlink()
+    lines = bag_info(file).splitlines()
+    assert f'Files:             {file.name}' in lines and f'Storage id:        {storage}' in lines
+    assert 'Messages:          30' in lines and 'Duration:          0.290000000s' in lines
