@@ -8,7 +8,7 @@ STAMPS := .stamps
 # The venv is itself an ament prefix (the ros-jazzy-* wheels install there).
 ROS_ENV := export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source install/setup.bash;
 
-.PHONY: all setup build demo test test-fast lint bench paper-results bags clean
+.PHONY: all setup build demo demo-two-host demo-two-host-tls test test-fast lint bench paper-results bags clean
 
 all: build
 
@@ -21,7 +21,7 @@ $(STAMPS)/venv: requirements.txt
 	@touch $@
 
 # --symlink-install: edits to Python files are live; rebuild only when the package layout changes.
-$(STAMPS)/build: $(STAMPS)/venv package.xml setup.py setup.cfg $(wildcard config/*.yaml) $(wildcard ppts_teleop/urdf/*.urdf) $(wildcard launch/*.py) $(wildcard ppts_teleop/*/)
+$(STAMPS)/build: $(STAMPS)/venv package.xml setup.py setup.cfg $(wildcard config/*.yaml) $(wildcard config/*.xml) $(wildcard ppts_teleop/urdf/*.urdf) $(wildcard launch/*.py) $(wildcard ppts_teleop/*/)
 	export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source $(VENV)/bin/activate; \
 	  mkdir -p $(STAMPS); flock $(STAMPS)/build.lock colcon build --symlink-install --event-handlers console_cohesion- summary- > $(STAMPS)/build.log 2>&1 \
 	  || { cat $(STAMPS)/build.log; exit 1; }
@@ -33,6 +33,15 @@ build: $(STAMPS)/build
 # The main job: the whole teleoperation graph, recorded, with a report in report/.
 demo: build
 	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --out report
+
+# The same graph as deployed: operator side and robot side in two network namespaces (root),
+# DDS across a veth pair; the report adds hosts: 2 and the link's bytes per second.
+demo-two-host: build
+	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --two-host --out report/two_host
+
+# The same over TCP with TLS (certificates made for the run).
+demo-two-host-tls: build
+	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --two-host --tls --out report/two_host_tls
 
 test: build
 	$(ROS_ENV) $(PY) -m pytest -q -p no:cacheprovider test

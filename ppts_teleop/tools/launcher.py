@@ -76,8 +76,10 @@ class Launched:
 class Graph:
     """A set of processes started from one prefix, stopped together."""
 
-    def __init__(self, log_dir, prefix=None, env=None):
+    def __init__(self, log_dir, prefix=None, env=None, placement=None):
+        """``placement(name)`` may return (command prefix, extra environment) per process."""
         self.prefix = Path(prefix) if prefix else find_prefix()
+        self.placement = placement
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.env = dict(os.environ if env is None else env)
@@ -99,10 +101,13 @@ class Graph:
             cmd += ['--params-file', str(path)]
         for key, value in (params or {}).items():
             cmd += ['-p', f'{key}:={ros_value(value)}']
+        wrap, extra_env = self.placement(name) if self.placement else ((), {})
+        cmd = [*wrap, *cmd]
         log_path = self.log_dir / f'{name}.log'
         log = open(log_path, 'wb')
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, env=self.env, start_new_session=True,
+                                stdin=subprocess.DEVNULL, env={**self.env, **extra_env},
+                                start_new_session=True,
                                 preexec_fn=_child_setup(nice))
         launched = Launched(name, cmd, proc, log_path, _log=log)
         self.processes.append(launched)

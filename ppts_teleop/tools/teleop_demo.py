@@ -39,6 +39,11 @@ def parse_args(argv):
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--two-host', action='store_true',
+                        help='operator and robot side in two network namespaces joined by a '
+                        'veth pair, DDS by unicast across it (needs root; see two_host.py)')
+    parser.add_argument('--tls', action='store_true',
+                        help='with --two-host: the link over TCP with TLS instead of plain UDP')
     args = parser.parse_args(strip_ros_args(argv))
     if not args.duration > 0:
         parser.error('--duration must be > 0')
@@ -106,8 +111,11 @@ class Progress:
         self.probe.close()
 
 
-def run(args):
-    """Run the graph, stop it, write the report; return the process exit status."""
+def run(args, placement=None):
+    """Run the graph, stop it, write the report; return the process exit status.
+
+    ``placement``: see :class:`Graph` (where and with what environment each process runs).
+    """
     from pathlib import Path
 
     from ppts_teleop.tools.teleop_report import write_report
@@ -118,7 +126,7 @@ def run(args):
     if bag.exists():
         import shutil
         shutil.rmtree(bag)
-    graph = Graph(out / 'logs')
+    graph = Graph(out / 'logs', placement=placement)
     progress = None
     interrupted = False
     started = time.monotonic()
@@ -166,6 +174,9 @@ def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     print(f'[teleop_demo] running the teleoperation graph for {args.duration:.0f} s '
           f'-> {args.out}', flush=True)
+    if args.two_host:
+        from ppts_teleop.tools.two_host import run_two_host
+        sys.exit(run_two_host(args, run))
     try:
         sys.exit(run(args))
     except KeyboardInterrupt:
