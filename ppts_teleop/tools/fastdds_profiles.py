@@ -86,6 +86,18 @@ def _write(tree, path):
     return Path(path)
 
 
+def _drop_local_udp(root):
+    """Remove the UDPv4 transport (descriptor and its use) from a profile."""
+    for descriptors in root.iter(_q('transport_descriptors')):
+        for d in list(descriptors):
+            if d.find(_q('type')).text == 'UDPv4':
+                descriptors.remove(d)
+                for used in root.iter(_q('userTransports')):
+                    for t in list(used):
+                        if t.text == d.find(_q('transport_id')).text:
+                            used.remove(t)
+
+
 def udp_profile(path, addresses):
     """Write the plain UDP profile with ``addresses`` (both hosts) as initial peers."""
     tree = ET.parse(template('fastdds_two_host_udp.xml'))
@@ -106,15 +118,18 @@ def tls_peers(side, addresses, ports=None):
                    if side_of(p) == 'robot'}, key=lambda peer: peer[1])
 
 
-def tls_profile(path, process, addresses, certs, side=None, port=None):
+def tls_profile(path, process, addresses, certs, side=None, port=None, local=True):
     """Write the TLS profile of ``process`` (its side's certificate, port and peers).
 
     ``certs``: a :class:`ppts_teleop.tools.tls_certs.Certificates`. A robot participant listens
     on ``port`` (default its :data:`PORTS` entry); an operator participant listens on none.
+    ``local=False`` drops the loopback UDP transport (a participant on another machine).
     """
     side = side or side_of(process)
     tree = ET.parse(template('fastdds_two_host_tls.xml'))
     root = tree.getroot()
+    if not local:
+        _drop_local_udp(root)
     tcp = [d for d in root.iter(_q('transport_descriptor'))
            if d.find(_q('type')).text == 'TCPv4'][0]
     listening = tcp.find(_q('listening_ports'))
@@ -125,7 +140,7 @@ def tls_profile(path, process, addresses, certs, side=None, port=None):
     _find(root, 'private_key_file').text = str(Path(certs.key(side)).resolve())
     _find(root, 'cert_chain_file').text = str(Path(certs.cert(side)).resolve())
     _find(root, 'verify_file').text = str(Path(certs.ca).resolve())
-    _set_peers(root, [('udpv4', [('address', '127.0.0.1')])]
+    _set_peers(root, [('udpv4', [('address', '127.0.0.1')])] * local
                + [('tcpv4', [('address', a), ('physical_port', q)])
                   for a, q in tls_peers(side, addresses)])
     return _write(tree, path)
@@ -165,10 +180,13 @@ def main(argv=None):
     parser.add_argument('--robot', required=True, help="robot computer's IPv4 address")
     parser.add_argument('--out', required=True, help='folder for the profiles')
     parser.add_argument('--certs', action='store_true',
-                        help='also make a CA and both sides\' certificates in OUT/certs')
+                        help='also make a CA and the certificates of both sides in OUT/certs')
     args = parser.parse_args(argv)
     addresses = {'operator': args.operator, 'robot': args.robot}
     certs = None
+    if (Path(args.out) / 'certs' / 'ca.pem').exists() and not args.certs:
+        from ppts_teleop.tools.tls_certs import Certificates
+        certs = Certificates(Path(args.out) / 'certs')
     if args.certs:
         from ppts_teleop.tools.tls_certs import make_certificates
         certs = make_certificates(Path(args.out) / 'certs', addresses, days=365)

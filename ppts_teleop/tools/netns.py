@@ -6,12 +6,16 @@ namespaces) and loopback up, and deletes both on :meth:`Link.close` (the veth go
 Nothing is routed to any other network. Needs root (CAP_SYS_ADMIN and CAP_NET_ADMIN).
 """
 import ctypes
+import json
 import os
 from pathlib import Path
 import shutil
+import socket
 import subprocess
+import sys
+import time
 
-__all__ = ['Link', 'NamespaceError', 'not_permitted', 'ADDRESSES', 'PREFIX_LEN']
+__all__ = ['Link', 'NamespaceError', 'not_permitted', 'sniff', 'ADDRESSES', 'PREFIX_LEN']
 
 # A private range, inside the two namespaces only.
 ADDRESSES = {'operator': '10.213.13.1', 'robot': '10.213.13.2'}
@@ -50,6 +54,7 @@ class Link:
     """Operator and robot namespaces joined by one veth pair; a context manager."""
 
     def __init__(self, name=None):
+        """Name the namespaces ``<name>_op``, ``<name>_rb`` (default from the process id)."""
         name = name or f'ppts{os.getpid() % 100000}'
         self.name = name
         self.netns = {side: f'{name}_{s}' for side, s in _SUFFIX.items()}
@@ -59,7 +64,7 @@ class Link:
         self._made = []
         self._home = None
 
-    def open(self):
+    def create(self):
         """Make both namespaces and the veth pair; on any failure undo what was made."""
         try:
             for side, ns in self.netns.items():
@@ -85,9 +90,11 @@ class Link:
             _ip('netns', 'del', self._made.pop(), check=False)
 
     def __enter__(self):
-        return self.open()
+        """Create the link (see :meth:`create`)."""
+        return self.create()
 
     def __exit__(self, *exc):
+        """Delete the link (see :meth:`close`)."""
         self.close()
 
     def exec_prefix(self, side):
@@ -125,3 +132,48 @@ class Link:
             ctypes.CDLL(None, use_errno=True).setns(self._home, _CLONE_NEWNET)
             os.close(self._home)
             self._home = None
+
+
+def sniff(iface, seconds, patterns=()):
+    """Capture the frames on ``iface`` for ``seconds`` or until SIGINT (AF_PACKET socket, root).
+
+    Return {frames, bytes, udp_frames, hits: {pattern: frames containing it}} (patterns: bytes).
+    Run inside the interface's namespace (``ip netns exec NS python -m ...netns sniff``).
+    """
+    eth_p_all = 0x0003
+    hits = dict.fromkeys(patterns, 0)
+    frames = size = udp = 0
+    with socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(eth_p_all)) as sock:
+        sock.bind((iface, 0))
+        sock.settimeout(0.1)
+        end = time.monotonic() + seconds
+        try:
+            while time.monotonic() < end:
+                try:
+                    frame = sock.recv(65535)
+                except socket.timeout:
+                    continue
+                frames += 1
+                size += len(frame)
+                udp += frame[12:14] == b'\x08\x00' and frame[23] == 17  # IPv4, UDP
+                for p in patterns:
+                    hits[p] += p in frame
+        except KeyboardInterrupt:  # SIGINT ends the capture early
+            pass
+    return {'frames': frames, 'bytes': size, 'udp_frames': udp, 'hits': hits}
+
+
+def main(argv=None):
+    """``python -m ppts_teleop.tools.netns sniff IFACE SECONDS [PATTERN...]``: JSON on stdout."""
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) < 3 or argv[0] != 'sniff':
+        print(main.__doc__, file=sys.stderr)
+        return 2
+    found = sniff(argv[1], float(argv[2]), [p.encode() for p in argv[3:]])
+    found['hits'] = {p.decode(): n for p, n in found['hits'].items()}
+    print(json.dumps(found))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -20,6 +20,7 @@ class Certificates:
     """Paths of the CA certificate and of each side's certificate chain and key (PEM)."""
 
     def __init__(self, folder):
+        """Certificates in ``folder`` (as :func:`make_certificates` writes them)."""
         self.folder = Path(folder)
         self.ca = self.folder / 'ca.pem'
 

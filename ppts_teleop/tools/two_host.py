@@ -29,6 +29,7 @@ class TwoHostSetup:
     """The namespaces, profiles and certificates of one two-host run; a context manager."""
 
     def __init__(self, tls=False, name=None):
+        """Plain UDP link, or TLS with ``tls``; ``name``: see :class:`Link`."""
         self.tls = tls
         self.link = Link(name)
         self.folder = None
@@ -36,9 +37,10 @@ class TwoHostSetup:
         self.certs = None
 
     def __enter__(self):
+        """Make the namespaces, the certificates and the profiles (a temporary folder)."""
         self.folder = Path(tempfile.mkdtemp(prefix='ppts_two_host_'))
         try:
-            self.link.open()
+            self.link.create()
             if self.tls:
                 from ppts_teleop.tools.tls_certs import make_certificates
                 self.certs = make_certificates(self.folder / 'certs', self.link.address)
@@ -49,6 +51,7 @@ class TwoHostSetup:
         return self
 
     def __exit__(self, *exc):
+        """Delete the namespaces and the temporary folder."""
         self.link.close()
         if self.folder is not None:
             shutil.rmtree(self.folder, ignore_errors=True)
@@ -92,10 +95,11 @@ def _add_to_report(out, fig):
     path.write_text(json.dumps(summary, indent=2, sort_keys=True))
     md = out / 'summary.md'
     if md.exists():
+        over = 'TCPv4 with TLS' if fig['transport'] == 'tls' else 'UDPv4 unicast'
         lines = ['', '## Two hosts', '',
-                 f"Operator side and robot side in two network namespaces joined by a veth pair "
+                 'Operator side and robot side in two network namespaces joined by a veth pair '
                  f"({fig['addresses']['operator']} and {fig['addresses']['robot']}); DDS over "
-                 f"{'TCPv4 with TLS' if fig['transport'] == 'tls' else 'UDPv4 unicast'}.", '',
+                 f'{over}.', '',
                  '| way | bytes | packets | bytes/s |', '|---|---|---|---|']
         for way, label in (('operator_to_robot', 'operator → robot'),
                            ('robot_to_operator', 'robot → operator')):

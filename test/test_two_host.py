@@ -1,0 +1,179 @@
+"""Two hosts: network namespaces, the Fast DDS profiles, the TLS link, the demo across them.
+
+Needs root (network namespaces); skipped with the reason where they are not permitted. Every
+namespace made is deleted, also when a test fails (context managers, checked at the end).
+"""
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import harness
+import pytest
+
+from ppts_teleop.tools.fastdds_profiles import PORTS, profile_env, tls_profile, write_profiles
+from ppts_teleop.tools.netns import Link, NamespaceError, not_permitted
+from ppts_teleop.tools.tls_certs import make_certificates
+from ppts_teleop.tools.two_host import TwoHostSetup
+
+NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
+PEER = Path(__file__).resolve().parent / 'two_host_peer.py'
+MARKER = 'ppts-command-7f3a9c'  # frame_id of the test commands: the plain CDR payload has it
+ADDRESSES = {'operator': '10.213.13.1', 'robot': '10.213.13.2'}
+REASON = not_permitted()
+needs_netns = pytest.mark.skipif(REASON is not None, reason=f'two hosts: {REASON}')
+
+
+def _namespaces():
+    out = subprocess.run(['ip', 'netns', 'list'], capture_output=True, text=True).stdout
+    return {line.split()[0] for line in out.splitlines() if line.strip()}
+
+
+def _peers(path):
+    """Initial peers of a profile: (kind, address, physical port or None)."""
+    peers = ET.parse(path).getroot().find(f'.//{NS}initialPeersList')
+    return [(loc[0].tag.replace(NS, ''), loc[0].findtext(f'{NS}address'),
+             loc[0].findtext(f'{NS}physical_port')) for loc in peers]
+
+
+def test_profiles(tmp_path):
+    """UDP: both hosts as initial peers, no built-in (multicast, shared memory) transport.
+
+    TLS: robot processes listen on their own port and connect to no one; operator processes
+    listen on none and connect to every robot port; each side has its own certificate.
+    """
+    certs = make_certificates(tmp_path / 'certs', ADDRESSES)
+    profiles = write_profiles(tmp_path, ADDRESSES, certs)
+    udp = ET.parse(profiles['udp']).getroot()
+    assert udp.findtext(f'.//{NS}useBuiltinTransports') == 'false'
+    assert [t.text for t in udp.iter(f'{NS}type')] == ['UDPv4']
+    assert _peers(profiles['udp']) == [('udpv4', a, None) for a in ADDRESSES.values()]
+    assert not list(udp.iter(f'{NS}metatrafficMulticastLocatorList'))
+    robot_ports = sorted({p for n, p in PORTS.items() if p is not None})
+    assert robot_ports == [7610, 7611]
+    for process in PORTS:
+        root = ET.parse(profiles[process]).getroot()
+        side = 'operator' if PORTS[process] is None else 'robot'
+        ports = [int(p.text) for p in root.iter(f'{NS}port')]
+        tcp_peers = [(a, int(p)) for kind, a, p in _peers(profiles[process]) if kind == 'tcpv4']
+        assert ports == ([] if side == 'operator' else [PORTS[process]]), process
+        assert tcp_peers == ([] if side == 'robot'
+                             else [(ADDRESSES['robot'], p) for p in robot_ports]), process
+        assert root.findtext(f'.//{NS}cert_chain_file') == str(certs.cert(side).resolve())
+        assert root.findtext(f'.//{NS}verify_file') == str(certs.ca.resolve())
+        modes = {v.text for v in root.iter(f'{NS}verify')}
+        assert modes == {'VERIFY_PEER', 'VERIFY_FAIL_IF_NO_PEER_CERT'}
+    assert (certs.key('robot').stat().st_mode & 0o077) == 0
+    remote = tls_profile(tmp_path / 'far.xml', 'remote', ADDRESSES, certs, local=False)
+    assert [t.text for t in ET.parse(remote).getroot().iter(f'{NS}type')] == ['TCPv4']
+
+
+@needs_netns
+def test_link_made_and_removed():
+    """Two namespaces joined by a veth with the two addresses; all gone after close."""
+    before = _namespaces()
+    link = Link(f'pptst{os.getpid() % 10000}')
+    with link:
+        assert set(link.netns.values()) <= _namespaces()
+        for side, ns in link.netns.items():
+            addr = subprocess.run(['ip', '-n', ns, '-4', '-o', 'addr', 'show', 'dev',
+                                   link.veth[side]], capture_output=True, text=True).stdout
+            assert f'{ADDRESSES[side]}/24' in addr
+            assert set(link.counters(side)) == {'rx_bytes', 'tx_bytes', 'rx_packets',
+                                                'tx_packets'}
+        # A second link of the same name fails and undoes what it made, not the first one's.
+        with pytest.raises(NamespaceError):
+            Link(link.name).create()
+        assert set(link.netns.values()) <= _namespaces()
+    assert _namespaces() == before
+
+
+def _in(setup, side, args, profile, log):
+    env = {**os.environ, **profile_env(profile)}
+    return subprocess.Popen([*setup.link.exec_prefix(side), sys.executable, *map(str, args)],
+                            env=env, stdout=subprocess.PIPE, stderr=log, text=True)
+
+
+def _stop(proc, timeout=15):
+    proc.send_signal(2)
+    out, _ = proc.communicate(timeout=timeout)
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _exchange(setup, tmp_path, rogue_profile=None):
+    """Publish commands on the operator side; listen on the robot side; capture the veth."""
+    log = open(tmp_path / f'peers_{setup.tls}.log', 'w')
+    sniff = _in(setup, 'robot', ['-m', 'ppts_teleop.tools.netns', 'sniff',
+                                 setup.link.veth['robot'], 120, MARKER, 'PoseStamped'],
+                setup.profile('remote'), log)
+    procs = [_in(setup, 'operator', [PEER, 'pub', MARKER], setup.profile('relay'), log)]
+    try:
+        rogue = None if rogue_profile is None else _in(
+            setup, 'robot', [PEER, 'sub', 10 ** 9, 120], rogue_profile, log)
+        procs.append(rogue)
+        legit = _in(setup, 'robot', [PEER, 'sub', 50, 60], setup.profile('remote'), log)
+        out, _ = legit.communicate(timeout=90)
+        received = json.loads(out.strip().splitlines()[-1])
+        denied = None if rogue is None else _stop(rogue)
+        return received, denied, _stop(sniff)
+    finally:
+        for proc in [*procs, sniff]:
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+        log.close()
+
+
+@needs_netns
+@pytest.mark.slow
+@pytest.mark.ros
+def test_tls_link_hides_commands_and_refuses_a_peer_without_certificate(tmp_path):
+    """Over TLS the certified listener gets the commands, the uncertified one none.
+
+    The uncertified participant runs where a machine on the network would be (TCP only, no
+    loopback path) with a certificate from another CA. On the veth the plain run shows the
+    commands' CDR payload (the frame_id string, the type name in discovery); the TLS run none.
+    """
+    before = _namespaces()
+    with TwoHostSetup(tls=False, name=f'pptsu{os.getpid() % 10000}') as plain:
+        received, _, seen = _exchange(plain, tmp_path)
+    assert received == {'received': 50, 'frame_ids': [MARKER]}
+    assert seen['hits'][MARKER] > 0 and seen['hits']['PoseStamped'] > 0
+
+    with TwoHostSetup(tls=True, name=f'pptss{os.getpid() % 10000}') as tls:
+        rogue_certs = make_certificates(tls.folder / 'rogue')
+        rogue = tls_profile(tls.folder / 'rogue.xml', 'rogue', tls.link.address, rogue_certs,
+                            side='operator', local=False)
+        received, denied, seen = _exchange(tls, tmp_path, rogue)
+    assert received == {'received': 50, 'frame_ids': [MARKER]}
+    assert denied == {'received': 0, 'frame_ids': []}
+    assert seen['frames'] > 50 and seen['bytes'] > 50 * 60  # the commands did cross the veth
+    assert seen['hits'] == {MARKER: 0, 'PoseStamped': 0}
+    assert seen['udp_frames'] == 0  # discovery too went through TLS
+    assert _namespaces() == before
+
+
+@needs_netns
+@pytest.mark.slow
+@pytest.mark.ros
+def test_two_host_demo_over_tls(tmp_path):
+    """A short demo across the TLS link: report with hosts 2, the link's bytes, guarantees."""
+    before = _namespaces()
+    out = tmp_path / 'report'
+    proc = harness.NodeProcess('teleop_demo', args=['--two-host', '--tls', '--out', out,
+                                                    '--duration', '6', '--quiet'])
+    status = proc.wait(240)
+    assert status == 0, proc.output()
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['hosts'] == 2
+    link = summary['link']
+    assert link['transport'] == 'tls'
+    assert link['operator_to_robot_bytes'] > 0 and link['robot_to_operator_bytes'] > 0
+    assert summary['link_bytes_per_s'] > 0
+    assert set(summary['exit_statuses'].values()) == {0}
+    assert summary['relay_delay_samples'] > 0 and summary['commands_sent'] > 0
+    assert summary['constraint_violations'] == 0
+    assert summary['z1_max_after_T'] <= summary['eps_bound']
+    assert '## Two hosts' in (out / 'summary.md').read_text()
+    assert _namespaces() == before
