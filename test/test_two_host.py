@@ -11,12 +11,11 @@ import sys
 import xml.etree.ElementTree as ET
 
 import harness
-import pytest
-
 from ppts_teleop.tools.fastdds_profiles import PORTS, profile_env, tls_profile, write_profiles
 from ppts_teleop.tools.netns import Link, NamespaceError, not_permitted
 from ppts_teleop.tools.tls_certs import make_certificates
 from ppts_teleop.tools.two_host import TwoHostSetup
+import pytest
 
 NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
 PEER = Path(__file__).resolve().parent / 'two_host_peer.py'
@@ -32,7 +31,7 @@ def _namespaces():
 
 
 def _peers(path):
-    """Initial peers of a profile: (kind, address, physical port or None)."""
+    """Return the initial peers of a profile: (kind, address, physical port or None)."""
     peers = ET.parse(path).getroot().find(f'.//{NS}initialPeersList')
     return [(loc[0].tag.replace(NS, ''), loc[0].findtext(f'{NS}address'),
              loc[0].findtext(f'{NS}physical_port')) for loc in peers]
