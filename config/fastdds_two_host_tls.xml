@@ -54,9 +54,13 @@
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
-          <metatrafficUnicastLocatorList>
-            <locator/>
-          </metatrafficUnicastLocatorList>
+          <discovery_config>
+            <!-- announce every second (default 3 s): a TCP link that failed (peer not yet up)
+                 is retried on the next announcement -->
+            <leaseAnnouncement>
+              <sec>1</sec>
+            </leaseAnnouncement>
+          </discovery_config>
           <initialPeersList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>

@@ -6,6 +6,7 @@ namespace made is deleted, also when a test fails (context managers, checked at 
 import json
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -96,7 +97,7 @@ def _in(setup, side, args, profile, log):
 
 
 def _stop(proc, timeout=15):
-    proc.send_signal(2)
+    proc.send_signal(signal.SIGTERM)
     out, _ = proc.communicate(timeout=timeout)
     return json.loads(out.strip().splitlines()[-1])
 
@@ -161,7 +162,7 @@ def test_two_host_demo_over_tls(tmp_path):
     before = _namespaces()
     out = tmp_path / 'report'
     proc = harness.NodeProcess('teleop_demo', args=['--two-host', '--tls', '--out', out,
-                                                    '--duration', '6', '--quiet'])
+                                                    '--duration', '8', '--quiet'])
     status = proc.wait(240)
     assert status == 0, proc.output()
     summary = json.loads((out / 'summary.json').read_text())

@@ -6,6 +6,7 @@ then prints ``{"received": n, "frame_ids": [...]}``. The Fast DDS profile comes 
 environment (FASTRTPS_DEFAULT_PROFILES_FILE).
 """
 import json
+import signal
 import sys
 import time
 
@@ -18,6 +19,7 @@ TOPIC = '/delayed/command_pose'
 
 def main(argv):
     """Run as publisher or listener."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # also when started ignoring it
     rclpy.init()
     node = rclpy.create_node(f'two_host_{argv[0]}')
     received = []

@@ -10,6 +10,7 @@ import json
 import os
 from pathlib import Path
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -169,6 +170,8 @@ def main(argv=None):
     if len(argv) < 3 or argv[0] != 'sniff':
         print(main.__doc__, file=sys.stderr)
         return 2
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # SIGTERM ends it as SIGINT does
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     found = sniff(argv[1], float(argv[2]), [p.encode() for p in argv[3:]])
     found['hits'] = {p.decode(): n for p, n in found['hits'].items()}
     print(json.dumps(found))
