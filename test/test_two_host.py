@@ -140,6 +140,7 @@ def test_tls_link_hides_commands_and_refuses_a_peer_without_certificate(tmp_path
         received, _, seen = _exchange(plain, tmp_path)
     assert received == {'received': 50, 'frame_ids': [MARKER]}
     assert seen['hits'][MARKER] > 0 and seen['hits']['PoseStamped'] > 0
+    assert seen['multicast_frames'] == 0  # discovery by unicast only
 
     with TwoHostSetup(tls=True, name=f'pptss{os.getpid() % 10000}') as tls:
         rogue_certs = make_certificates(tls.folder / 'rogue')

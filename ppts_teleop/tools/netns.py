@@ -79,10 +79,23 @@ class Link:
                 dev = self.veth[side]
                 _ip('-n', ns, 'addr', 'add', f'{self.address[side]}/{PREFIX_LEN}', 'dev', dev)
                 _ip('-n', ns, 'link', 'set', dev, 'up')
+            self._wait_up()
         except BaseException:
             self.close()
             raise
         return self
+
+    def _wait_up(self, timeout=10.0):
+        """Wait until both veth ends are up (Fast DDS announces the interfaces up at start)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            states = {side: _ip('-n', ns, '-o', 'link', 'show', 'dev', self.veth[side]).stdout
+                      for side, ns in self.netns.items()}
+            if all('state UP' in line for line in states.values()):
+                return
+            if time.monotonic() > deadline:
+                raise NamespaceError(f'veth pair not up after {timeout} s: {states}')
+            time.sleep(0.05)
 
     def close(self):
         """Delete the namespaces made (idempotent); the veth pair goes with them."""
@@ -138,12 +151,13 @@ class Link:
 def sniff(iface, seconds, patterns=()):
     """Capture the frames on ``iface`` for ``seconds`` or until SIGINT (AF_PACKET socket, root).
 
-    Return {frames, bytes, udp_frames, hits: {pattern: frames containing it}} (patterns: bytes).
+    Return {frames, bytes, udp_frames, multicast_frames, hits: {pattern: frames containing it}}
+    (patterns: bytes).
     Run inside the interface's namespace (``ip netns exec NS python -m ...netns sniff``).
     """
     eth_p_all = 0x0003
     hits = dict.fromkeys(patterns, 0)
-    frames = size = udp = 0
+    frames = size = udp = multicast = 0
     with socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(eth_p_all)) as sock:
         sock.bind((iface, 0))
         sock.settimeout(0.1)
@@ -157,11 +171,13 @@ def sniff(iface, seconds, patterns=()):
                 frames += 1
                 size += len(frame)
                 udp += frame[12:14] == b'\x08\x00' and frame[23] == 17  # IPv4, UDP
+                multicast += frame[:3] == b'\x01\x00\x5e'  # IPv4 multicast MAC
                 for p in patterns:
                     hits[p] += p in frame
         except KeyboardInterrupt:  # SIGINT ends the capture early
             pass
-    return {'frames': frames, 'bytes': size, 'udp_frames': udp, 'hits': hits}
+    return {'frames': frames, 'bytes': size, 'udp_frames': udp, 'multicast_frames': multicast,
+            'hits': hits}
 
 
 def main(argv=None):
