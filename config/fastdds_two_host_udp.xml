@@ -24,7 +24,8 @@
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
-          <!-- an explicit (empty = any interface) unicast locator: no multicast locator -->
+          <!-- an explicit (empty = any interface) unicast locator: no multicast locator, so
+               nothing listens to multicast and discovery goes by the initial peers only -->
           <metatrafficUnicastLocatorList>
             <locator/>
           </metatrafficUnicastLocatorList>

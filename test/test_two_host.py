@@ -12,7 +12,8 @@ import sys
 import xml.etree.ElementTree as ET
 
 import harness
-from ppts_teleop.tools.fastdds_profiles import PORTS, profile_env, tls_profile, write_profiles
+from ppts_teleop.tools.fastdds_profiles import (PORTS, profile_env, tls_profile, udp_profile,
+                                                write_profiles)
 from ppts_teleop.tools.netns import Link, NamespaceError, not_permitted
 from ppts_teleop.tools.tls_certs import make_certificates
 from ppts_teleop.tools.two_host import TwoHostSetup
@@ -102,19 +103,20 @@ def _stop(proc, timeout=15):
     return json.loads(out.strip().splitlines()[-1])
 
 
-def _exchange(setup, tmp_path, rogue_profile=None):
+def _exchange(setup, tmp_path, rogue_profile=None, profiles=None, count=50, timeout=60):
     """Publish commands on the operator side; listen on the robot side; capture the veth."""
-    log = open(tmp_path / f'peers_{setup.tls}.log', 'w')
+    pub_profile, sub_profile = profiles or (setup.profile('relay'), setup.profile('remote'))
+    log = open(tmp_path / f'peers_{setup.tls}_{count}.log', 'w')
     sniff = _in(setup, 'robot', ['-m', 'ppts_teleop.tools.netns', 'sniff',
                                  setup.link.veth['robot'], 120, MARKER, 'PoseStamped'],
                 setup.profile('remote'), log)
-    procs = [_in(setup, 'operator', [PEER, 'pub', MARKER], setup.profile('relay'), log)]
+    procs = [_in(setup, 'operator', [PEER, 'pub', MARKER], pub_profile, log)]
     try:
         rogue = None if rogue_profile is None else _in(
             setup, 'robot', [PEER, 'sub', 10 ** 9, 120], rogue_profile, log)
         procs.append(rogue)
-        legit = _in(setup, 'robot', [PEER, 'sub', 50, 60], setup.profile('remote'), log)
-        out, _ = legit.communicate(timeout=90)
+        legit = _in(setup, 'robot', [PEER, 'sub', count, timeout], sub_profile, log)
+        out, _ = legit.communicate(timeout=timeout + 30)
         received = json.loads(out.strip().splitlines()[-1])
         denied = None if rogue is None else _stop(rogue)
         return received, denied, _stop(sniff)
@@ -133,14 +135,19 @@ def test_tls_link_hides_commands_and_refuses_a_peer_without_certificate(tmp_path
 
     The uncertified participant runs where a machine on the network would be (TCP only, no
     loopback path) with a certificate from another CA. On the veth the plain run shows the
-    commands' CDR payload (the frame_id string, the type name in discovery); the TLS run none.
+    commands' CDR payload (the frame_id string, the type name in discovery); the TLS run none,
+    and no UDP at all. The plain run discovers by its initial peers only (wrong peers: nothing).
     """
     before = _namespaces()
     with TwoHostSetup(tls=False, name=f'pptsu{os.getpid() % 10000}') as plain:
         received, _, seen = _exchange(plain, tmp_path)
+        # Unicast only: with initial peers that are not the hosts, nobody is discovered.
+        wrong = udp_profile(plain.folder / 'wrong.xml', ['10.213.13.77'])
+        unmatched, _, _ = _exchange(plain, tmp_path, profiles=(wrong, wrong), count=1,
+                                    timeout=10)
     assert received == {'received': 50, 'frame_ids': [MARKER]}
     assert seen['hits'][MARKER] > 0 and seen['hits']['PoseStamped'] > 0
-    assert seen['multicast_frames'] == 0  # discovery by unicast only
+    assert unmatched == {'received': 0, 'frame_ids': []}
 
     with TwoHostSetup(tls=True, name=f'pptss{os.getpid() % 10000}') as tls:
         rogue_certs = make_certificates(tls.folder / 'rogue')

@@ -151,13 +151,14 @@ class Link:
 def sniff(iface, seconds, patterns=()):
     """Capture the frames on ``iface`` for ``seconds`` or until SIGINT (AF_PACKET socket, root).
 
-    Return {frames, bytes, udp_frames, multicast_frames, hits: {pattern: frames containing it}}
-    (patterns: bytes).
+    Return {frames, bytes, udp_frames, multicast: {'protocol:group:port': frames}, hits:
+    {pattern: frames containing it}} (patterns: bytes; protocol 17 is UDP, 2 IGMP).
     Run inside the interface's namespace (``ip netns exec NS python -m ...netns sniff``).
     """
     eth_p_all = 0x0003
     hits = dict.fromkeys(patterns, 0)
-    frames = size = udp = multicast = 0
+    frames = size = udp = 0
+    multicast = {}
     with socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(eth_p_all)) as sock:
         sock.bind((iface, 0))
         sock.settimeout(0.1)
@@ -171,12 +172,15 @@ def sniff(iface, seconds, patterns=()):
                 frames += 1
                 size += len(frame)
                 udp += frame[12:14] == b'\x08\x00' and frame[23] == 17  # IPv4, UDP
-                multicast += frame[:3] == b'\x01\x00\x5e'  # IPv4 multicast MAC
+                if frame[:3] == b'\x01\x00\x5e':  # IPv4 multicast: protocol:group:port
+                    key = f'{frame[23]}:{socket.inet_ntoa(frame[30:34])}:' \
+                        f"{int.from_bytes(frame[36:38], 'big')}"
+                    multicast[key] = multicast.get(key, 0) + 1
                 for p in patterns:
                     hits[p] += p in frame
         except KeyboardInterrupt:  # SIGINT ends the capture early
             pass
-    return {'frames': frames, 'bytes': size, 'udp_frames': udp, 'multicast_frames': multicast,
+    return {'frames': frames, 'bytes': size, 'udp_frames': udp, 'multicast': multicast,
             'hits': hits}
 
 
