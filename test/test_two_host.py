@@ -1,4 +1,5 @@
-"""Two hosts: network namespaces, the Fast DDS profiles, the TLS link, the demo across them.
+"""
+Two hosts: network namespaces, the Fast DDS profiles, the TLS link, the demo across them.
 
 Needs root (network namespaces); skipped with the reason where they are not permitted. Every
 namespace made is deleted, also when a test fails (context managers, checked at the end).
@@ -17,6 +18,7 @@ from ppts_teleop.tools.fastdds_profiles import (PORTS, profile_env, tls_profile,
 from ppts_teleop.tools.netns import Link, NamespaceError, not_permitted
 from ppts_teleop.tools.tls_certs import make_certificates
 from ppts_teleop.tools.two_host import TwoHostSetup
+
 import pytest
 
 NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
@@ -40,7 +42,8 @@ def _peers(path):
 
 
 def test_profiles(tmp_path):
-    """UDP: both hosts as initial peers, no built-in (multicast, shared memory) transport.
+    """
+    UDP: both hosts as initial peers, no built-in (multicast, shared memory) transport.
 
     TLS: robot processes listen on their own port and connect to no one; operator processes
     listen on none and connect to every robot port; each side has its own certificate.
@@ -131,7 +134,8 @@ def _exchange(setup, tmp_path, rogue_profile=None, profiles=None, count=50, time
 @pytest.mark.slow
 @pytest.mark.ros
 def test_tls_link_hides_commands_and_refuses_a_peer_without_certificate(tmp_path):
-    """Over TLS the certified listener gets the commands, the uncertified one none.
+    """
+    Over TLS the certified listener gets the commands, the uncertified one none.
 
     The uncertified participant runs where a machine on the network would be (TCP only, no
     loopback path) with a certificate from another CA. On the veth the plain run shows the

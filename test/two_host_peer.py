@@ -1,4 +1,5 @@
-"""A publisher or listener of ``/delayed/command_pose`` for the two-host tests.
+"""
+A publisher or listener of ``/delayed/command_pose`` for the two-host tests.
 
 ``two_host_peer.py pub FRAME_ID`` publishes PoseStamped at 50 Hz until SIGINT;
 ``two_host_peer.py sub COUNT TIMEOUT`` listens until COUNT messages, TIMEOUT seconds or SIGINT,

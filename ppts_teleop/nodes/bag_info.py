@@ -1,4 +1,5 @@
-"""Print what ``ros2 bag info`` prints for a bag: ``bag_info BAG`` (folder or .mcap/.db3 file).
+"""
+Print what ``ros2 bag info`` prints for a bag: ``bag_info BAG`` (folder or .mcap/.db3 file).
 
 Exit status 0; 1 with one line naming the file and the problem when the bag cannot be read.
 """
@@ -8,6 +9,7 @@ import sys
 
 from ppts_teleop.core.bags import BagError
 from ppts_teleop.core.bags.info import bag_info
+
 from rclpy.utilities import remove_ros_args
 
 __all__ = ['main']

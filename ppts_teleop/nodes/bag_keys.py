@@ -1,4 +1,5 @@
-"""Keyboard controls of the bag tools on a terminal (as rosbag2's): keys call actions.
+"""
+Keyboard controls of the bag tools on a terminal (as rosbag2's): keys call actions.
 
 Only when stdin is a terminal; the terminal is put in cbreak mode (no echo, no line buffering)
 while the controls run and restored on :meth:`Keyboard.stop`. Keys: ``' '`` (space),

@@ -114,7 +114,8 @@ def parse_args(argv):
 
 
 def split_ros_args(args):
-    """Split a command line into (player arguments, arguments for ``rclpy.init``).
+    """
+    Split a command line into (player arguments, arguments for ``rclpy.init``).
 
     Only ``--ros-args ... [--]`` sections go to rclpy: ``--remap OLD:=NEW`` values must not be
     taken for (deprecated) ROS remapping rules, as :func:`rclpy.utilities.remove_ros_args`

@@ -1,4 +1,5 @@
-"""Play a rosbag2 bag back with its recorded timing, like ``ros2 bag play`` (Jazzy flags).
+"""
+Play a rosbag2 bag back with its recorded timing, like ``ros2 bag play`` (Jazzy flags).
 
 Usage::
 
@@ -33,6 +34,7 @@ from ppts_teleop.core.bags.playback import (MIN_RATE, playback_end_ns, PlaybackC
                                             progress_line, RATE_STEP, select_topics)
 from ppts_teleop.nodes.bag_keys import Keyboard
 from ppts_teleop.nodes.bag_play_args import parse_args, PlayOptions, split_ros_args
+
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -59,7 +61,8 @@ def message_class(msgtype):
 
 
 def playback_qos(profiles):
-    """Return the QoS a player offers for a topic recorded with ``profiles`` (rosbags Qos).
+    """
+    Return the QoS a player offers for a topic recorded with ``profiles`` (rosbags Qos).
 
     As rosbag2: the recorded reliability and durability when every recorded publisher agreed,
     else reliable/volatile. Transient-local topics keep the recorded depth (what late joiners

@@ -1,4 +1,5 @@
-"""QoS profile overrides for the bag tools (``--qos-profile-overrides-path``), as ``ros2 bag``.
+"""
+QoS profile overrides for the bag tools (``--qos-profile-overrides-path``), as ``ros2 bag``.
 
 The YAML file maps a topic to policies: ``history`` / ``reliability`` / ``durability`` /
 ``liveliness`` by their short names, ``depth`` as an integer, ``deadline`` / ``lifespan`` /

@@ -1,4 +1,5 @@
-"""Write ``metadata.yaml`` for a bag folder from its storage files, like ``ros2 bag reindex``.
+"""
+Write ``metadata.yaml`` for a bag folder from its storage files, like ``ros2 bag reindex``.
 
 ``bag_reindex BAG [--version N]``: also finishes a recording that was killed (SIGKILL) before it
 closed, keeping every message it had put on disk. Exit status 0; 1 with one line naming the
@@ -10,6 +11,7 @@ import sys
 
 from ppts_teleop.core.bags import BagError, METADATA_VERSION, VERSIONS
 from ppts_teleop.core.bags.reindex import reindex
+
 from rclpy.utilities import remove_ros_args
 
 __all__ = ['main']

@@ -1,4 +1,5 @@
-"""Record topics into a rosbag2 bag, like ``ros2 bag record`` (Jazzy flags, see bags/README.md).
+"""
+Record topics into a rosbag2 bag, like ``ros2 bag record`` (Jazzy flags, see bags/README.md).
 
 Usage::
 
@@ -48,6 +49,7 @@ from ppts_teleop.nodes.bag_keys import Keyboard
 from ppts_teleop.nodes.bag_player import message_class
 from ppts_teleop.nodes.bag_qos import load_qos_overrides
 from ppts_teleop.nodes.runtime import exit_with, run_node
+
 from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node

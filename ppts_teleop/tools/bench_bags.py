@@ -1,4 +1,5 @@
-"""Benchmark of the bag tools: player timing accuracy and recorder loss, through real DDS.
+"""
+Benchmark of the bag tools: player timing accuracy and recorder loss, through real DDS.
 
 ``run()`` generates a 5 s bag with a 100 Hz and a 1 kHz PoseStamped topic (header stamp = bag
 time), plays it with ``bag_player`` in a subprocess and measures, in this process, when each

@@ -1,4 +1,5 @@
-"""Fast DDS XML profiles of a two-host run, made from the ones in ``config/``.
+"""
+Fast DDS XML profiles of a two-host run, made from the ones in ``config/``.
 
 ``config/fastdds_two_host_udp.xml`` (plain UDP unicast) serves every participant; only its
 initial peers (the two hosts' addresses) change. ``config/fastdds_two_host_tls.xml`` (loopback UDP
@@ -106,7 +107,8 @@ def udp_profile(path, addresses):
 
 
 def tls_peers(side, addresses, ports=None):
-    """TCP initial peers (address, port) of a participant on ``side``.
+    """
+    TCP initial peers (address, port) of a participant on ``side``.
 
     The operator's participants connect to every robot participant; the robot's connect to
     none (they listen). ``addresses``: {side: address}; ``ports``: default :data:`PORTS`.
@@ -119,7 +121,8 @@ def tls_peers(side, addresses, ports=None):
 
 
 def tls_profile(path, process, addresses, certs, side=None, port=None, local=True):
-    """Write the TLS profile of ``process`` (its side's certificate, port and peers).
+    """
+    Write the TLS profile of ``process`` (its side's certificate, port and peers).
 
     ``certs``: a :class:`ppts_teleop.tools.tls_certs.Certificates`. A robot participant listens
     on ``port`` (default its :data:`PORTS` entry); an operator participant listens on none.
@@ -147,7 +150,8 @@ def tls_profile(path, process, addresses, certs, side=None, port=None, local=Tru
 
 
 def write_profiles(folder, addresses, certs=None):
-    """Write ``udp.xml`` and, given ``certs``, the TLS profiles; return {name: path}.
+    """
+    Write ``udp.xml`` and, given ``certs``, the TLS profiles; return {name: path}.
 
     TLS: ``tls_operator.xml`` serves every operator process, ``tls_<process>.xml`` each robot
     process. Keys: ``udp`` and each process of :data:`PORTS`.

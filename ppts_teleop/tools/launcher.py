@@ -1,4 +1,5 @@
-"""Start the package's executables as processes (as ``ros2 run`` does) and stop them cleanly.
+"""
+Start the package's executables as processes (as ``ros2 run`` does) and stop them cleanly.
 
 A minimal stand-in for ``ros2 launch`` on machines without the launch package: each process runs
 ``<prefix>/lib/ppts_teleop/<exe> [args] --ros-args [-r __node:=name] [--params-file f] [-p k:=v]``
@@ -103,7 +104,8 @@ class Graph:
         self.processes = []
 
     def start(self, exe, args=(), name=None, params_files=(), params=None, remaps=(), nice=0):
-        """Start ``exe`` (``name`` renames its node: ``-r __node:=name``); return a Launched.
+        """
+        Start ``exe`` (``name`` renames its node: ``-r __node:=name``); return a Launched.
 
         ``nice`` > 0 lowers the process's CPU priority (the control loop keeps the default).
         """
@@ -144,7 +146,8 @@ class Graph:
         return [p for p in self.processes if p.exit_status is None and not p.alive()]
 
     def stop(self, names=None, timeout=10.0):
-        """SIGINT the named processes (default: all, newest first); return {name: exit status}.
+        """
+        SIGINT the named processes (default: all, newest first); return {name: exit status}.
 
         A process still running after ``timeout`` is killed and reported with status None.
         """

@@ -1,4 +1,5 @@
-"""``python -m ppts_teleop.tools.make_bags``: record the operator sessions shipped in ``bags/``.
+"""
+``python -m ppts_teleop.tools.make_bags``: record the operator sessions shipped in ``bags/``.
 
 For each session: the two simulated haptic devices run with the session's parameters and the
 recorder writes their topics (the operator bag, ``bags/<name>``); then the reference outputs of
@@ -57,7 +58,8 @@ def record_operator(name, seconds, both, left, out, logs):
 
 
 def play_into_graph(bag, out, logs, clock_hz=200):
-    """Play ``bag`` on bag time into the node graph and record the remote's outputs in ``out``.
+    """
+    Play ``bag`` on bag time into the node graph and record the remote's outputs in ``out``.
 
     Returns the exit statuses of the processes.
     """

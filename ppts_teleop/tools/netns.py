@@ -1,4 +1,5 @@
-"""Two network namespaces joined by a veth pair: the operator station and the robot on one box.
+"""
+Two network namespaces joined by a veth pair: the operator station and the robot on one box.
 
 :class:`Link` makes ``<name>_op`` and ``<name>_rb`` with ``iproute2`` (``ip netns``, ``ip link``),
 one veth end in each, private test addresses (:data:`ADDRESSES`, used only inside these
@@ -116,7 +117,8 @@ class Link:
         return ['ip', 'netns', 'exec', self.netns[side]]
 
     def counters(self, side):
-        """Return {rx_bytes, tx_bytes, rx_packets, tx_packets} of ``side``'s veth end.
+        """
+        Return {rx_bytes, tx_bytes, rx_packets, tx_packets} of ``side``'s veth end.
 
         Read from ``/sys/class/net/<veth>/statistics`` inside the namespace.
         """
@@ -149,7 +151,8 @@ class Link:
 
 
 def sniff(iface, seconds, patterns=()):
-    """Capture the frames on ``iface`` for ``seconds`` or until SIGINT (AF_PACKET socket, root).
+    """
+    Capture the frames on ``iface`` for ``seconds`` or until SIGINT (AF_PACKET socket, root).
 
     Return {frames, bytes, udp_frames, multicast: {'protocol:group:port': frames}, hits:
     {pattern: frames containing it}} (patterns: bytes; protocol 17 is UDP, 2 IGMP).

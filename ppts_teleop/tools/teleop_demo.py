@@ -1,4 +1,5 @@
-"""The main job: the whole teleoperation graph as separate processes, recorded, then a report.
+"""
+The main job: the whole teleoperation graph as separate processes, recorded, then a report.
 
 ``teleop_demo --out DIR [--duration S]`` starts the two haptic devices, the Kalman master, the
 0.5 s relay, the SCARA remote and the SCARA plant (the same executables and params files that
@@ -81,7 +82,8 @@ def parse_args(argv):
 
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
                 remote_ready=None, remote_params=None):
-    """Start recorder, plant, remote, relay, master and both devices; return the recorder.
+    """
+    Start recorder, plant, remote, relay, master and both devices; return the recorder.
 
     ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant,
     remote, relay), where the system permits it (else each says so once and runs on). The
@@ -160,7 +162,8 @@ class Progress:
 
 
 def run(args, placement=None):
-    """Run the graph, stop it, write the report; return the process exit status.
+    """
+    Run the graph, stop it, write the report; return the process exit status.
 
     ``placement``: see :class:`Graph` (where and with what environment each process runs).
     """

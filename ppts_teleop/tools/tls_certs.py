@@ -1,4 +1,5 @@
-"""Certificates for the TLS link of a two-host run, made at set-up with ``cryptography``.
+"""
+Certificates for the TLS link of a two-host run, made at set-up with ``cryptography``.
 
 One private certificate authority (CA) signs one certificate per side (``operator``,
 ``robot``). Every participant presents its side's certificate and accepts only peers whose
@@ -47,7 +48,8 @@ def _write_private(path, data):
 
 
 def make_certificates(folder, addresses=None, days=7):
-    """Write a CA and one certificate per side into ``folder``; return :class:`Certificates`.
+    """
+    Write a CA and one certificate per side into ``folder``; return :class:`Certificates`.
 
     ``addresses``: optional {side: IPv4 address} put in the certificate's subject alternative
     names. Validity: ``days`` from now (short: these are made for one run or one deployment).

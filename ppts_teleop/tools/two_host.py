@@ -1,4 +1,5 @@
-"""The teleoperation graph as deployed: operator station and robot on two network stacks.
+"""
+The teleoperation graph as deployed: operator station and robot on two network stacks.
 
 ``teleop_demo --two-host [--tls]`` runs the operator side (both haptic devices, the master, the
 0.5 s relay, the recorder and the demo's progress listener) in one network namespace and the

@@ -1,14 +1,14 @@
 """Bag reading, checking and writing (ppts_teleop.core.bag_io) on tiny bags made here."""
 from pathlib import Path
 
-import pytest
-from rosbags.rosbag2 import StoragePlugin, Writer
-from ruamel.yaml import YAML
-
 from ppts_teleop.core import bag_io
 from ppts_teleop.core.bag_io import (BagError, BagReader, BagWriter, CorruptBag, CountMismatch,
                                      MissingMetadata, UnknownMessageType)
 from ppts_teleop.core.errors import DomainError
+
+import pytest
+from rosbags.rosbag2 import StoragePlugin, Writer
+from ruamel.yaml import YAML
 
 STORE = bag_io.jazzy_typestore()
 POSE = 'geometry_msgs/msg/PoseStamped'
@@ -16,7 +16,7 @@ STRING = 'std_msgs/msg/String'
 
 
 def pose_bytes(stamp_ns, x):
-    """A serialized PoseStamped whose header stamp is ``stamp_ns``."""
+    """Return a serialized PoseStamped whose header stamp is ``stamp_ns``."""
     cls = STORE.types[POSE]
     sec, nsec = divmod(stamp_ns, 10**9)
     msg = cls(header=STORE.types['std_msgs/msg/Header'](
@@ -29,7 +29,7 @@ def pose_bytes(stamp_ns, x):
 
 
 def string_bytes(text):
-    """A serialized std_msgs/String."""
+    """Return a serialized std_msgs/String."""
     return bytes(STORE.serialize_cdr(STORE.types[STRING](data=text), STRING))
 
 
@@ -49,7 +49,7 @@ def make_bag(path, storage='mcap', n=30, **options):
 
 
 def metadata(path):
-    """The parsed metadata.yaml of a bag folder."""
+    """Return the parsed metadata.yaml of a bag folder."""
     return YAML(typ='safe').load((Path(path) / 'metadata.yaml').read_text())
 
 
@@ -167,7 +167,7 @@ def test_unknown_message_type_names_topic_and_type(tmp_path):
     def rename(info):
         info['topics_with_message_count'][1]['topic_metadata']['type'] = 'nope_msgs/msg/Nope'
     rewrite_metadata(tmp_path / 'b', rename)
-    with pytest.raises(UnknownMessageType, match=r"b: topic /chat has unknown message type "
+    with pytest.raises(UnknownMessageType, match=r'b: topic /chat has unknown message type '
                                                  r"'nope_msgs/msg/Nope'"):
         BagReader(tmp_path / 'b')
     make_bag(tmp_path / 'c')
@@ -186,7 +186,7 @@ def test_malformed_type_is_refused_by_reader_and_writer(tmp_path):
     with BagWriter(tmp_path / 'w') as writer:
         with pytest.raises(UnknownMessageType, match='malformed'):
             writer.add_topic('/x', 'std_msgs/String')
-        with pytest.raises(UnknownMessageType, match="no definition of message type"):
+        with pytest.raises(UnknownMessageType, match='no definition of message type'):
             writer.add_topic('/x', 'nope_msgs/msg/Nope')
 
 

@@ -1,4 +1,5 @@
-"""metadata.yaml decoded by rosbag2 Jazzy's rules (``rosbag2_storage/yaml.hpp``, ``qos.cpp``).
+"""
+metadata.yaml decoded by rosbag2 Jazzy's rules (``rosbag2_storage/yaml.hpp``, ``qos.cpp``).
 
 The decoder below is written from the field list of those files: what each metadata version
 requires, and that ``offered_qos_profiles`` is a YAML string for versions 4 to 8 (policies as
@@ -8,8 +9,10 @@ version 9 file is a decoding error there, as is a missing required field.
 from pathlib import Path
 
 from ppts_teleop.core import bags
+
 import pytest
 from ruamel.yaml import YAML
+
 from test_bag_io import make_bag
 
 HISTORY = {'system_default', 'keep_last', 'keep_all', 'unknown'}

@@ -1,6 +1,7 @@
 """Playback timing and topic selection (ppts_teleop.core.bags.playback), no ROS."""
 from ppts_teleop.core.bags.playback import (playback_end_ns, PlaybackClock, progress_line,
                                             select_topics)
+
 import pytest
 
 S = 1_000_000_000

@@ -1,6 +1,8 @@
 """What the bag reader accepts and refuses beyond the basics: skips, legacy names, formats."""
 from ppts_teleop.core import bags
+
 import pytest
+
 from test_bag_io import make_bag, rewrite_metadata
 
 

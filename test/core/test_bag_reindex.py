@@ -6,7 +6,9 @@ from ppts_teleop.core import bags
 from ppts_teleop.core.bags.info import bag_info, format_size
 from ppts_teleop.core.bags.recover import scan_mcap
 from ppts_teleop.core.bags.reindex import reindex
+
 import pytest
+
 from test_bag_io import make_bag, POSE, pose_bytes, STRING, string_bytes
 from test_bag_metadata import decode_metadata
 

@@ -2,6 +2,7 @@
 from ppts_teleop.nodes.bag_play_args import parse_args as parse_play
 from ppts_teleop.nodes.bag_qos import load_qos_overrides
 from ppts_teleop.nodes.recorder import parse_args as parse_record
+
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 

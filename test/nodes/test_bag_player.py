@@ -4,21 +4,20 @@ import sys
 import time
 
 from geometry_msgs.msg import PoseStamped
+from harness import wait_for
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from ros_probe import Probe
 from rosgraph_msgs.msg import Clock
 from ruamel.yaml import YAML
 from std_msgs.msg import String
 
-from harness import wait_for
-from ros_probe import Probe
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'core'))
-from test_bag_io import pose_bytes, string_bytes  # noqa: E402
+from ppts_teleop.core import bag_io  # noqa: E402, I100
 
-from ppts_teleop.core import bag_io  # noqa: E402
+from test_bag_io import pose_bytes, string_bytes  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

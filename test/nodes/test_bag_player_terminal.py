@@ -8,7 +8,9 @@ import time
 
 import harness
 from harness import wait_for
+
 from ppts_teleop.core.bags import BagWriter
+
 import pytest
 from rclpy.qos import QoSProfile
 from ros_probe import Probe

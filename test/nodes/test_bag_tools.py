@@ -2,7 +2,9 @@
 import time
 
 from harness import wait_for
+
 from ppts_teleop.core.bags import BagReader
+
 import pytest
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message

@@ -23,7 +23,7 @@ N = 100
 
 
 def pose(k):
-    """PoseStamped number ``k`` with a distinct stamp and position."""
+    """Return PoseStamped number ``k`` with a distinct stamp and position."""
     msg = PoseStamped()
     msg.header.stamp.sec, msg.header.stamp.nanosec = 1000 + k, 1000 * k
     msg.header.frame_id = 'haptic_left'
@@ -33,7 +33,7 @@ def pose(k):
 
 
 def make_pose_bag(path, n=60):
-    """A 1.2 s bag of /p/pose at 50 Hz starting at t = 100 s; return the bag timestamps."""
+    """Write a 1.2 s bag of /p/pose at 50 Hz starting at t = 100 s; return the bag timestamps."""
     stamps = [100_000_000_000 + k * 20_000_000 for k in range(n)]
     with bag_io.BagWriter(path) as writer:
         writer.add_topic('/p/pose', 'geometry_msgs/msg/PoseStamped')
@@ -43,7 +43,7 @@ def make_pose_bag(path, n=60):
 
 
 def decode(topic, data):
-    """The message the CDR ``data`` of ``topic`` holds."""
+    """Return the message the CDR ``data`` of ``topic`` holds."""
     return deserialize_message(data, String if topic.endswith('chat') else PoseStamped)
 
 

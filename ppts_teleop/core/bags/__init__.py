@@ -1,4 +1,5 @@
-"""rosbag2 bags (MCAP or sqlite3) read, checked and written with the rosbags library; no rclpy.
+"""
+rosbag2 bags (MCAP or sqlite3) read, checked and written with the rosbags library; no rclpy.
 
 Messages stay serialized (CDR bytes) end to end, so any message type passes through.
 Timestamps are integers in nanoseconds. Every expected problem raises a :class:`BagError`

@@ -1,4 +1,5 @@
-"""``metadata.yaml`` of a rosbag2 bag folder, written by the rules of rosbag2 Jazzy.
+"""
+``metadata.yaml`` of a rosbag2 bag folder, written by the rules of rosbag2 Jazzy.
 
 rosbag2 (``rosbag2_storage/yaml.hpp``) reads versions up to 9 and needs, per version: always
 ``version``, ``storage_identifier``, ``duration``, ``starting_time``, ``message_count``,
@@ -12,6 +13,7 @@ from io import StringIO
 from pathlib import Path
 
 from ppts_teleop.core.bags.qos import encode_qos, qos_from_yaml
+
 from ruamel.yaml import YAML
 
 __all__ = ['METADATA_VERSION', 'VERSIONS', 'TopicEntry', 'FileEntry', 'metadata_dict',
@@ -47,7 +49,8 @@ class FileEntry:
 
 def metadata_dict(storage, topics, files, version=METADATA_VERSION, compression_format='',
                   compression_mode='', custom_data=None, ros_distro='jazzy'):
-    """Build the ``rosbag2_bagfile_information`` mapping of metadata ``version`` (4 to 9).
+    """
+    Build the ``rosbag2_bagfile_information`` mapping of metadata ``version`` (4 to 9).
 
     ``topics`` are :class:`TopicEntry`, ``files`` :class:`FileEntry` in split order.
     """
@@ -107,7 +110,8 @@ def load_metadata(folder):
 
 
 def upgrade_metadata(folder, version=METADATA_VERSION):
-    """Rewrite ``folder/metadata.yaml`` in ``version`` without touching the storage files.
+    """
+    Rewrite ``folder/metadata.yaml`` in ``version`` without touching the storage files.
 
     Topics, counts, times and files stay; QoS profiles are re-encoded for ``version``.
     """

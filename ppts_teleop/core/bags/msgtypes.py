@@ -16,7 +16,8 @@ def is_valid_type_name(msgtype):
 
 
 def normalize_type_name(msgtype):
-    """Return the ROS 2 name of ``msgtype``: legacy ``pkg/Type`` becomes ``pkg/msg/Type``.
+    """
+    Return the ROS 2 name of ``msgtype``: legacy ``pkg/Type`` becomes ``pkg/msg/Type``.
 
     Bags of early rosbag2 releases store ``pkg/Type``; rosbag2 still reads them. Other names
     come back unchanged (check them with :func:`is_valid_type_name`).
@@ -47,7 +48,8 @@ def _referenced_types(fielddef):
 
 
 def register_msg_type(typestore, msgtype, share_dirs):
-    """Make ``msgtype`` known to ``typestore`` from ``<share>/<pkg>/msg/<Name>.msg`` files.
+    """
+    Make ``msgtype`` known to ``typestore`` from ``<share>/<pkg>/msg/<Name>.msg`` files.
 
     Dependencies are registered too. ``share_dirs`` are install ``share`` folders to search.
     Returns True when the type is (now) known; False when no definition file was found.

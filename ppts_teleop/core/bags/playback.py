@@ -1,4 +1,5 @@
-"""Playback timing and selection for a bag player (no ROS): what rosbag2's player decides.
+"""
+Playback timing and selection for a bag player (no ROS): what rosbag2's player decides.
 
 :class:`PlaybackClock` maps bag time (ns) to a monotonic wall clock (s) at a rate that can
 change, with pause / resume and "play next" (the jump of rosbag2's keyboard controls). It is
@@ -16,7 +17,8 @@ MIN_RATE = 0.1
 
 
 class PlaybackClock:
-    """Bag time ``bag(wall) = bag_a + (wall - wall_a) * rate`` while running, frozen while paused.
+    """
+    Bag time ``bag(wall) = bag_a + (wall - wall_a) * rate`` while running, frozen while paused.
 
     ``wall`` is a monotonic time (s); bag times are ns.
     """
@@ -71,7 +73,8 @@ class PlaybackClock:
 
 def select_topics(topics, only=None, exclude=(), exclude_regex='', regex='',
                   clock_published=False):
-    """Topics of a bag to play, as ``ros2 bag play`` selects them (sorted).
+    """
+    Topics of a bag to play, as ``ros2 bag play`` selects them (sorted).
 
     ``only`` (``--topics``, None: all), ``regex`` (``-e``, also selects), ``exclude``
     (``--exclude-topics``) and ``exclude_regex`` (``-x``). With ``clock_published``
@@ -93,7 +96,8 @@ def select_topics(topics, only=None, exclude=(), exclude_regex='', regex='',
 
 
 def playback_end_ns(start_ns, duration_s=-1.0, until_ns=-1):
-    """Bag time (ns) where playback stops, or None: the later of both limits when given.
+    """
+    Bag time (ns) where playback stops, or None: the later of both limits when given.
 
     ``duration_s`` (``--playback-duration``) counts from ``start_ns``; ``until_ns``
     (``--playback-until-*``) is absolute. Negative values disable a limit.

@@ -1,4 +1,5 @@
-"""QoS profiles as rosbag2 stores them in ``offered_qos_profiles``.
+"""
+QoS profiles as rosbag2 stores them in ``offered_qos_profiles``.
 
 Metadata version 9 (Jazzy) holds a YAML sequence whose policies are names (``reliable``,
 ``keep_last``, ``unknown``); versions 4 to 8 hold one YAML *string* whose policies are the rmw
@@ -21,7 +22,8 @@ INFINITE_TIME = QosTime(9223372036, 854775807)
 def make_qos(reliability='reliable', durability='volatile', depth=10, history='keep_last',
              deadline=INFINITE_TIME, lifespan=INFINITE_TIME, liveliness='automatic',
              lease=INFINITE_TIME, avoid_ros_namespace_conventions=False):
-    """Build a rosbags :class:`~rosbags.interfaces.Qos` from policy names (as rosbag2 spells them).
+    """
+    Build a rosbags :class:`~rosbags.interfaces.Qos` from policy names (as rosbag2 spells them).
 
     Durations are ``QosTime(sec, nsec)``; the defaults are "infinite" as Jazzy reports them.
     """

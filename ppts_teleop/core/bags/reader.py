@@ -1,4 +1,5 @@
-"""Read and check rosbag2 bags: a folder with ``metadata.yaml`` or one ``.mcap`` / ``.db3`` file.
+"""
+Read and check rosbag2 bags: a folder with ``metadata.yaml`` or one ``.mcap`` / ``.db3`` file.
 
 A single storage file without metadata opens from the storage's own summary, as
 rosbag2's ``SequentialReader::open`` does. Messages stay serialized (CDR bytes).
@@ -13,6 +14,7 @@ from ppts_teleop.core.bags.errors import (CorruptBag, CountMismatch, MissingMeta
 from ppts_teleop.core.bags.metadata import load_metadata
 from ppts_teleop.core.bags.msgtypes import (is_valid_type_name, jazzy_typestore,
                                             normalize_type_name)
+
 from rosbags.rosbag2 import Reader
 
 __all__ = ['STORAGES', 'BagMessage', 'TopicInfo', 'ReadSummary', 'BagReader']
@@ -53,7 +55,7 @@ class ReadSummary:
 
     @property
     def total(self):
-        """Number of messages read."""
+        """Return the number of messages read."""
         return sum(self.counts.values())
 
 
@@ -68,7 +70,8 @@ def _is_ros1(path):
 
 
 class BagReader:
-    """Open a bag (a folder with ``metadata.yaml``, or one ``.mcap`` / ``.db3`` file).
+    """
+    Open a bag (a folder with ``metadata.yaml``, or one ``.mcap`` / ``.db3`` file).
 
     ``is_known(msgtype) -> bool`` decides which message types are usable (default: known to the
     Jazzy typestore, or defined inside the bag). A topic of an unusable type raises
@@ -216,7 +219,8 @@ class BagReader:
 
     def messages(self, topics: Optional[Iterable[str]] = None,
                  start_ns: Optional[int] = None) -> Iterator[BagMessage]:
-        """Yield messages of ``topics`` (all usable when None) from ``start_ns`` on, in order.
+        """
+        Yield messages of ``topics`` (all usable when None) from ``start_ns`` on, in order.
 
         Split files are merged by timestamp (ties keep file order, then order within the file).
         """
@@ -249,7 +253,8 @@ class BagReader:
                              f'{type(exc).__name__}: {exc}') from None
 
     def validate(self) -> ReadSummary:
-        """Read every usable message and compare the counts with the metadata; return them.
+        """
+        Read every usable message and compare the counts with the metadata; return them.
 
         Raises :class:`CountMismatch` naming the bag, the topic and both numbers.
         """

@@ -1,4 +1,5 @@
-"""Read what an interrupted MCAP file holds up to where it stops (SIGKILL, power loss).
+"""
+Read what an interrupted MCAP file holds up to where it stops (SIGKILL, power loss).
 
 A recording killed before it closed has no summary, footer or final chunk; every complete
 record before the cut is still valid (MCAP spec: records are length-prefixed). :func:`scan_mcap`

@@ -1,4 +1,5 @@
-"""``ros2 bag reindex``: write ``metadata.yaml`` for a bag folder from its storage files.
+"""
+``ros2 bag reindex``: write ``metadata.yaml`` for a bag folder from its storage files.
 
 Also finishes a recording that was killed before it closed (SIGKILL, power loss): its last
 split is still in the writer's working folder ``<bag>/<name>_<k>/``. A cut MCAP file is
@@ -16,6 +17,7 @@ from ppts_teleop.core.bags.msgtypes import jazzy_typestore, normalize_type_name
 from ppts_teleop.core.bags.qos import qos_from_yaml
 from ppts_teleop.core.bags.reader import STORAGES
 from ppts_teleop.core.bags.recover import scan_mcap
+
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg
 

@@ -1,4 +1,5 @@
-"""Write rosbag2 bag folders, split by size or duration like ``ros2 bag record``.
+"""
+Write rosbag2 bag folders, split by size or duration like ``ros2 bag record``.
 
 The folder holds ``metadata.yaml`` (:mod:`~ppts_teleop.core.bags.metadata`, version 9 by
 default) and one storage file per split, ``<name>_<k>.mcap`` or ``<name>_<k>.db3`` (with
@@ -15,6 +16,7 @@ from ppts_teleop.core.bags.metadata import (FileEntry, metadata_dict, METADATA_V
                                             TopicEntry, VERSIONS, write_metadata)
 from ppts_teleop.core.bags.msgtypes import is_valid_type_name, jazzy_typestore
 from ppts_teleop.core.bags.reader import STORAGES
+
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
@@ -48,7 +50,8 @@ class _Split:
 
 
 class BagWriter:
-    """Write a rosbag2 bag folder, split by size or duration like ``ros2 bag record``.
+    """
+    Write a rosbag2 bag folder, split by size or duration like ``ros2 bag record``.
 
     ``storage`` is ``'mcap'`` or ``'sqlite3'``; ``max_bag_size`` (bytes of message data) and
     ``max_bag_duration`` (ns) start a new file ``<name>_<k>`` when exceeded (0: never).
@@ -171,7 +174,8 @@ class BagWriter:
         self.topics[topic].count += 1
 
     def flush(self):
-        """Put what was written so far on disk, readable after a kill (see ``reindex``).
+        """
+        Put what was written so far on disk, readable after a kill (see ``reindex``).
 
         MCAP: the pending chunk is closed and written; sqlite3: the transaction is committed.
         """
