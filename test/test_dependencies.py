@@ -20,7 +20,9 @@ DISTRIBUTION_OF = {'pinocchio': 'pin'}
 # rosdep keys of the Python libraries the package imports; ROS packages are their own key.
 # '-pip' keys name packages that rosdep installs with pip (no Debian package).
 ROSDEP_KEY = {
+    'cryptography': 'python3-cryptography',
     'filterpy': 'python3-filterpy-pip',
+    'lz4': 'python3-lz4',
     'matplotlib': 'python3-matplotlib',
     'numba': 'python3-numba-pip',
     'numpy': 'python3-numpy',
