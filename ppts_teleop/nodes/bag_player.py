@@ -332,6 +332,10 @@ def main(args=None):
     except BagError as exc:
         print(f'\n[ERROR] {exc}', file=sys.stderr, flush=True)
         status = 1
+    except Exception:
+        if rclpy.ok():
+            raise
+        # Ctrl-C shut the context down while the player was being made: a clean stop.
     finally:
         stop.set()
         if keyboard is not None:
