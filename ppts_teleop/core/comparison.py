@@ -49,7 +49,7 @@ from typing import Any, Mapping, Optional, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-from ppts_teleop.core.controller_practical import ControlStep
+from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.robot_model import RobotModel
@@ -196,6 +196,9 @@ class ComparisonController:
         c = self.config
         self.perf = FiniteTimePerformance(c.gamma1, c.gamma2, c.mu, c.T, float(t0))
         self.funnel_exits = 0
+
+    def applied(self, u: npt.ArrayLike) -> None:
+        """Take note of the held command u (N m): this law has no predictor."""
 
     def _virtual(self, x1: Array, x1d: Array, dx1d: Array, h: Any,
                  dh: Any) -> Tuple[Array, Array, Array]:

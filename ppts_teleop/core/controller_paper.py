@@ -50,7 +50,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
-from ppts_teleop.core.controller_practical import ControlStep
+from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.sigma import damped_reciprocal, Sigma
@@ -280,6 +280,9 @@ class PaperController:
         self._t_prev: Optional[float] = None
         self.failure: Optional[Tuple[float, str]] = None
         self.last: Dict[str, Any] = {}
+
+    def applied(self, u: npt.ArrayLike) -> None:
+        """Take note of the held command u (N m): the printed law has no predictor."""
 
     def _integrate(self, t: float) -> None:
         # R9: explicit Euler of eqs. (21), (38) over the elapsed sample

@@ -60,19 +60,25 @@ e1 -> -delta_kc, so |e1(T)| is about sqrt(n) delta_kc(T).
 """
 
 import cmath
-from dataclasses import dataclass, field, fields, replace
 import math
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ppts_teleop.core import controller_kernel as _ck
-from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
+from ppts_teleop.core.controller import ControlStep, make_control_step
 from ppts_teleop.core.dynamics2 import Planar2
-from ppts_teleop.core.errors import ConfigError, InadmissibleSettlingTime
+from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.feedback_predictor import FeedbackPredictor
 from ppts_teleop.core.numerics import use_compiled
-from ppts_teleop.core.sigma import PPTSDesign
+from ppts_teleop.core.practical_config import PracticalConfig
+from ppts_teleop.core.reference import Reference
+from ppts_teleop.core.robot_model import RobotModel
+from ppts_teleop.core.settling_time import SettlingTime
 
+# ControlStep and PracticalConfig are re-exported: they were defined here before the split.
 __all__ = ['ControlStep', 'PracticalConfig', 'PracticalController']
 
 _H = 1e-30  # complex-step increment (exact to round-off for analytic functions)
@@ -80,238 +86,11 @@ _R_MAX = 0.99   # |z1|/kc used when a measurement lies outside the barrier (EBLF
 _S_MAX = 60.0   # cap of |z1|^2 / (kc^2 - |z1|^2) in exp() (xi1 <= ~1e26 / (1 - r^2)^2)
 
 
-@dataclass(frozen=True, slots=True)
-class ControlStep:
-    """
-    One controller output: tau (N m) and the signals it was computed from.
-
-    z1, e1 (rad), e2 (rad/s) vectors; kc (rad) scalar; delta_kc, lower, upper (rad) vectors;
-    rho (1/s) and sigma scalars.  ``extra`` holds controller-specific diagnostics.
-    """
-
-    tau: np.ndarray
-    z1: np.ndarray
-    e1: np.ndarray
-    e2: np.ndarray
-    kc: float
-    delta_kc: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    rho: float
-    sigma: float
-    extra: dict = field(default=None)
-
-
-# ControlStep built without its dataclass __init__ (half the cost; the compiled step's budget
-# is a few microseconds): object.__new__ and the slot setters, in field order.
-(_set_tau, _set_z1, _set_e1, _set_e2, _set_kc, _set_delta, _set_lower, _set_upper, _set_rho,
- _set_sigma, _set_extra) = (ControlStep.__dict__[name].__set__ for name in ControlStep.__slots__)
-
-
-def _control_step(tau, z1, e1, e2, kc, delta_kc, lower, upper, rho, sigma, extra):
-    """Return ControlStep(tau, ..., extra), the same frozen object its __init__ makes."""
-    step = object.__new__(ControlStep)
-    _set_tau(step, tau)
-    _set_z1(step, z1)
-    _set_e1(step, e1)
-    _set_e2(step, e2)
-    _set_kc(step, kc)
-    _set_delta(step, delta_kc)
-    _set_lower(step, lower)
-    _set_upper(step, upper)
-    _set_rho(step, rho)
-    _set_sigma(step, sigma)
-    _set_extra(step, extra)
-    return step
-
-
-def _floats(value, n, name):
+def _floats(value: Any, n: int, name: str) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
     if not np.all(np.isfinite(arr)):
         raise ConfigError(f'{name} must be finite, got {value!r}')
     return arr
-
-
-@dataclass(frozen=True)
-class PracticalConfig:
-    """
-    Parameters of :class:`PracticalController` (units in brackets).
-
-    Design (Theorem 1): T [s] settling time, eps [rad] radius on |z1| after T, a [1/s],
-    alpha [1/s] (None: ln2/T), iota_sigma (damping of 1/sigma, Remark 5).
-    Constraint: kc = (amplitude, rate, floor), delta_kc = one triple or one per joint.
-    Sampling: dt [s] control period, feedback_delay_steps, torque_limit [N m] (None: the
-    model's URDF effort limits), budget1/budget2 (loop gain x dt in the linear region of step 1
-    and step 2), iota (fixed thresholds when ``gain_budget`` is off), epsilon1 (mu_c, eq. 15).
-    Departures: known_input_gain, model_based, gain_budget, exact_derivative,
-    velocity_shaping, disturbance_estimate ('leakage'|'projection'|'off') with adapt_ratio
-    (estimator bandwidth / step-2 gain) or gamma_d (the normalised estimator gain gamma_n in
-    1/s^2, overrides adapt_ratio) and d_max [N m] (projection bound; None: 0.1 x limit),
-    conditional_adaptation, direction_preserving,
-    delay_compensation ('predict'|'derate'|'none').
-    """
-
-    T: float = 1.0
-    eps: float = 0.028
-    a: float = 5.0
-    alpha: float = None
-    iota_sigma: float = 0.05
-    kc: tuple = (4.0, 4.6, 1e-3)
-    delta_kc: tuple = ((0.1, 4.6, 1e-3),)
-    n: int = 2
-    dt: float = 1e-3
-    feedback_delay_steps: int = 0
-    torque_limit: tuple = None
-    budget1: float = 0.5
-    budget2: float = 1.0
-    iota: float = 0.05
-    epsilon1: float = 1e-5
-    brake_share: float = 0.8
-    adapt_ratio: float = 0.3
-    gamma_d: float = None
-    d_max: float = None
-    # model-free step 2 (eqs. 36-38) and eq. (19) parameters
-    epsilon2: float = 1.0
-    sigma_a1: float = 0.5
-    sigma_a2: float = 0.5
-    sigma_theta: float = 3.0
-    a_hat_max: float = 100.0
-    initial_error_bound: float = None
-    initial_velocity_bound: float = 0.0
-    # departures
-    known_input_gain: bool = True
-    model_based: bool = True
-    gain_budget: bool = True
-    exact_derivative: bool = True
-    velocity_shaping: bool = True
-    disturbance_estimate: str = 'leakage'
-    delay_compensation: str = 'predict'
-    conditional_adaptation: bool = True
-    direction_preserving: bool = False
-    check_settling_time: bool = True
-
-    def __post_init__(self):
-        for name in ('T', 'eps', 'a', 'dt', 'budget1', 'budget2', 'iota', 'epsilon1',
-                     'iota_sigma', 'brake_share', 'epsilon2'):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f'{name} must be a positive finite number, got {v!r}')
-        if self.brake_share >= 1.0:
-            raise ConfigError(f'brake_share must be in (0, 1), got {self.brake_share}')
-        if self.budget1 >= 1.0 or self.budget2 >= 1.5:
-            raise ConfigError('budget1 must be < 1 and budget2 < 1.5 (zero-order-hold stability)')
-        if self.budget1 >= self.budget2:
-            raise ConfigError('budget1 must be below budget2 (step 2 must be the faster loop)')
-        if self.disturbance_estimate not in ('projection', 'leakage', 'off'):
-            raise ConfigError("disturbance_estimate must be 'projection', 'leakage' or 'off'")
-        if self.delay_compensation not in ('predict', 'derate', 'none'):
-            raise ConfigError("delay_compensation must be 'predict', 'derate' or 'none'")
-        if not (isinstance(self.feedback_delay_steps, int) and 0 <= self.feedback_delay_steps
-                <= 10):
-            raise ConfigError('feedback_delay_steps must be an integer in [0, 10]')
-        if not (0.0 <= self.adapt_ratio <= 0.5):
-            raise ConfigError(f'adapt_ratio must be in [0, 0.5], got {self.adapt_ratio!r}')
-        if self.gamma_d is not None and not (math.isfinite(self.gamma_d) and self.gamma_d >= 0):
-            raise ConfigError(f'gamma_d must be >= 0 (1/s^2) or None, got {self.gamma_d!r}')
-        if self.d_max is not None and self.d_max < 0:
-            raise ConfigError('d_max must be >= 0')
-        PPTSDesign.from_spec(self.T, self.eps, self.a, self.alpha)  # Theorem 1 checks
-        self.constraint()
-
-    @classmethod
-    def from_dict(cls, d):
-        """Build from a dict (YAML/JSON); unknown keys are refused with their names."""
-        d = dict(d or {})
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ConfigError(f'unknown PracticalConfig fields: {unknown}')
-        if 'kc' in d:
-            d['kc'] = tuple(_triple(d['kc'], 'kc'))
-        if 'delta_kc' in d:
-            dk = d['delta_kc']
-            if isinstance(dk, dict) or (len(dk) == 3 and not hasattr(dk[0], '__len__')):
-                dk = [dk]
-            d['delta_kc'] = tuple(tuple(_triple(x, 'delta_kc')) for x in dk)
-        if d.get('torque_limit') is not None:
-            tl = d['torque_limit']
-            d['torque_limit'] = tuple(float(x) for x in np.atleast_1d(tl))
-        if 'alpha' in d and d['alpha'] is not None and float(d['alpha']) <= 0.0:
-            d['alpha'] = None
-        if 'feedback_delay_steps' in d:
-            d['feedback_delay_steps'] = int(d['feedback_delay_steps'])
-        if 'n' in d:
-            d['n'] = int(d['n'])
-        return cls(**d)
-
-    @classmethod
-    def from_yaml(cls, path, section='practical_controller'):
-        """Read ``section: ros__parameters: {...}`` (or a plain mapping) from a YAML file."""
-        import yaml
-        try:
-            with open(path, encoding='utf-8') as fh:
-                data = yaml.safe_load(fh) or {}
-        except OSError as exc:
-            raise ConfigError(f'cannot read {path}: {exc}') from None
-        if section in data:
-            data = data[section]
-        if isinstance(data, dict) and 'ros__parameters' in data:
-            data = data['ros__parameters']
-        if not isinstance(data, dict):
-            raise ConfigError(f'{path}: no mapping of PracticalConfig fields')
-        return cls.from_dict(data)
-
-    @classmethod
-    def planar_paper(cls, **overrides):
-        """
-        Section IV.A planar robot: kc = 4.6 e^{-4.5t} + 1e-4, delta_kc = 0.4 e^{-4.5t} + 1e-4.
-
-        eps = 0.028 rad (the paper's sqrt(2b/alpha)), torque limit 3000 N m (the paper gives
-        none; the constraint and initial state need about 2000 N m at t = 0.05 s).
-        """
-        base = {'T': 1.0, 'eps': 0.028, 'a': 5.0, 'kc': (4.6, 4.5, 1e-4),
-                'delta_kc': ((0.4, 4.5, 1e-4),), 'torque_limit': (3000.0,), 'dt': 1e-3}
-        base.update(overrides)
-        return cls.from_dict(base)
-
-    @classmethod
-    def teleop_default(cls, **overrides):
-        """Section IV.B: kc = 4 e^{-4.6t} + 1e-3, delta_kc = 0.1 e^{-4.6t} + 1e-3, T = 1 s."""
-        base = {'T': 1.0, 'eps': 0.01, 'a': 5.0, 'kc': (4.0, 4.6, 1e-3),
-                'delta_kc': ((0.1, 4.6, 1e-3),), 'dt': 1e-3, 'feedback_delay_steps': 1}
-        base.update(overrides)
-        return cls.from_dict(base)
-
-    def design(self):
-        """Return the Theorem 1 design: T, eps, a, alpha and b."""
-        return PPTSDesign.from_spec(self.T, self.eps, self.a, self.alpha)
-
-    def constraint(self):
-        """Return the bias transformation of kc and delta_kc (one triple: every joint)."""
-        kc = ExpDecay(*self.kc)
-        deltas = [ExpDecay(*x) for x in self.delta_kc]
-        if len(deltas) == 1:
-            deltas = deltas * self.n
-        if len(deltas) != self.n:
-            raise ConfigError(f'delta_kc has {len(deltas)} entries for n = {self.n} joints')
-        return BiasTransformation.from_kc_delta(kc, deltas)
-
-    def with_(self, **changes):
-        """Copy with some fields changed (validated again)."""
-        return replace(self, **changes)
-
-
-def _triple(x, name):
-    if isinstance(x, dict):
-        try:
-            return float(x['amplitude']), float(x['rate']), float(x['floor'])
-        except KeyError as exc:
-            raise ConfigError(f'{name} needs amplitude, rate, floor; no {exc}') from None
-    try:
-        a, r, f = x
-        return float(a), float(r), float(f)
-    except (TypeError, ValueError):
-        raise ConfigError(f'{name} must be [amplitude, rate, floor], got {x!r}') from None
 
 
 class PracticalController:
@@ -326,7 +105,8 @@ class PracticalController:
     attribute ``compiled`` tells which path runs.
     """
 
-    def __init__(self, config, model=None, compiled=None):
+    def __init__(self, config: Union[PracticalConfig, Dict[str, Any]],
+                 model: Optional[RobotModel] = None, compiled: Optional[bool] = None):
         if isinstance(config, dict):
             config = PracticalConfig.from_dict(config)
         self.config = cfg = config
@@ -346,23 +126,21 @@ class PracticalController:
             raise ConfigError('torque_limit must be positive')
         self.design = cfg.design()
         self.bt = cfg.constraint()
-        kc0 = self.bt.kc(0.0)
-        d = cfg.feedback_delay_steps
-        self.delay = d
-        derate = (1.0 + d) if (cfg.delay_compensation == 'derate' and d > 0) else 1.0
-        self.g1_max = cfg.budget1 / (cfg.dt * derate)  # 1/s, linear-region gain of step 1
-        self.k2_max = cfg.budget2 / (cfg.dt * derate)  # 1/s, linear-region gain of step 2
-        self.gamma_n = ((cfg.adapt_ratio * self.k2_max) ** 2 if cfg.gamma_d is None
-                        else float(cfg.gamma_d))              # 1/s^2, estimator loop gain
+        self.delay = cfg.feedback_delay_steps
         self.d_max = (0.1 * float(self.torque_limit.min()) if cfg.d_max is None
                       else float(cfg.d_max))
-        self._inertia = self._model_bounds()
-        self.a_brake = self._brake_accel()
-        self.initial_error_bound = (cfg.initial_error_bound if cfg.initial_error_bound
-                                    is not None else kc0)
+        self.admissible = SettlingTime.of(cfg, self.torque_limit, self.d_max, model,
+                                          self.bt.kc(0.0))
+        self.g1_max = self.admissible.g1_max            # 1/s, linear-region gain of step 1
+        self.k2_max = self.admissible.k2_max            # 1/s, linear-region gain of step 2
+        self.a_brake = self.admissible.a_brake          # rad/s^2, braking deceleration
+        self.gamma_n = ((cfg.adapt_ratio * self.k2_max) ** 2 if cfg.gamma_d is None
+                        else float(cfg.gamma_d))              # 1/s^2, estimator loop gain
         if model is not None:
             self._pm = model.model
             self._pd = model.model.createData()
+            # the delay predictor: one explicit-midpoint hold per control period (reference path)
+            self._predictor = FeedbackPredictor(model, max_step=cfg.dt, compiled=False)
         self._il = np.tril_indices(n, -1)
         planar2 = Planar2.identify(model) if model is not None and use_compiled(compiled) else None
         self.compiled = planar2 is not None and _ck.supports(self, planar2)
@@ -370,94 +148,27 @@ class PracticalController:
             self._kp = _ck.pack(self, planar2, _H, _R_MAX, _S_MAX)
             self._ks = np.zeros(_ck.N_STATE)
         self.reset(0.0)
+
         if cfg.check_settling_time:
-            t_min = self.min_settling_time()
-            if cfg.T < t_min:
-                raise InadmissibleSettlingTime(
-                    f'T = {cfg.T:.4g} s is below the admissible settling time {t_min:.4g} s of '
-                    f'this sampled loop (dt = {cfg.dt:g} s, torque limit '
-                    f'{self.torque_limit.min():.4g} N m, inertia up to {self._inertia[1]:.4g} '
-                    f'kg m^2, initial |z1| up to {self.initial_error_bound:.4g} rad); see '
-                    f'min_settling_time()')
+            self.admissible.check_config()
 
-    # ----------------------------------------------------------------- set-up helpers
-    def _model_bounds(self):
-        if self.model is None:
-            return (1.0, 1.0, 0.0)
-        lo, hi = self.model.inertia_bounds(samples=64, seed=0)
-        rng = np.random.default_rng(1)
-        gmax = 0.0
-        for _ in range(64):
-            q = rng.uniform(-np.pi, np.pi, self.n)
-            gmax = max(gmax, float(np.max(np.abs(self.model.gravity(q)))))
-        return (lo, hi, gmax)
+    # ----------------------------------------------------------------- admissible T
+    def min_settling_time(self, initial_error: Optional[float] = None,
+                          initial_velocity: Optional[float] = None) -> float:
+        """Smallest T (s) from |z1(0)| = initial_error (rad): SettlingTime.min_settling_time."""
+        return self.admissible.min_settling_time(initial_error, initial_velocity)
 
-    def _brake_accel(self):
-        """Return a_b (rad/s^2): brake_share (limit - gravity - d_max) / max inertia."""
-        lo, hi, gmax = self._inertia
-        spare = float(self.torque_limit.min()) - gmax - self.d_max
-        if spare <= 0:
-            raise ConfigError(f'torque limit {self.torque_limit.min():.4g} N m does not exceed '
-                              f'gravity {gmax:.4g} + disturbance bound {self.d_max:.4g} N m')
-        return self.config.brake_share * spare / hi
+    def start_margin(self, x1: npt.ArrayLike, x2: npt.ArrayLike, ref: Reference,
+                     t0: Optional[float] = None) -> Tuple[float, float, float]:
+        """Return (|z1(t0)|, outward speed v0 (rad/s), T_min (s)) for a start from (x1, x2)."""
+        return self.admissible.start_margin(self.bt, x1, x2, ref)
 
-    def min_settling_time(self, initial_error=None, initial_velocity=None):
-        """
-        Smallest T (s) this sampled loop can honour from |z1(0)| = initial_error (rad).
+    def check_start(self, x1: npt.ArrayLike, x2: npt.ArrayLike, ref: Reference,
+                    t0: Optional[float] = None) -> float:
+        """Refuse a start below the admissible T or outside kc(0); return T_min (s)."""
+        return self.admissible.check_start(self.bt, x1, x2, ref)
 
-        T_min = (1 + d) dt + v0 / a_b + 2 sqrt(D / a_b) + ln(z_lin / eps)^+ / g1 + 4 / k2
-        with D = |z1(0)| - eps + v0^2 / (2 a_b) (distance to the eps-ball, plus the overshoot of
-        an initial velocity v0 away from it), a_b the braking deceleration the torque limit
-        leaves (see a_brake), z_lin = 2 a_b / g1^2 the error where the braking curve meets the
-        linear region of gain g1 = budget1/dt, k2 = budget2/dt; the rest-to-rest time
-        2 sqrt(D/a_b) is multiplied by 1.5 for the smooth (not bang-bang) shaping (measured
-        margin, see docs/practical_controller.md).
-        """
-        cfg = self.config
-        z0 = self.initial_error_bound if initial_error is None else float(initial_error)
-        v0 = cfg.initial_velocity_bound if initial_velocity is None else float(initial_velocity)
-        ab = self.a_brake
-        dist = max(z0 - cfg.eps, 0.0) + v0 * v0 / (2.0 * ab)
-        g1, k2 = self.g1_max, self.k2_max
-        z_lin = 2.0 * ab / (g1 * g1)
-        t = (1 + self.delay) * cfg.dt + v0 / ab + 2.0 * math.sqrt(dist / ab)
-        if z_lin > cfg.eps:
-            t += math.log(z_lin / cfg.eps) / g1
-        return t + 4.0 / k2
-
-    def start_margin(self, x1, x2, ref, t0=None):
-        """
-        Return (|z1(t0)|, outward speed v0, T_min) for a start from (x1, x2) at t0 (s).
-
-        v0 = max(0, z1' . z1 / |z1|) (rad/s) is the speed away from the eps-ball.
-        """
-        t0 = self.t0 if t0 is None else float(t0)
-        delta, ddelta, _ = self.bt.delta_all(0.0)
-        z1 = np.asarray(x1, dtype=float) - ref.x1d + delta
-        z1d = np.asarray(x2, dtype=float) - ref.dx1d + ddelta
-        nz = float(np.linalg.norm(z1))
-        v0 = max(0.0, float(z1 @ z1d) / nz) if nz > 0 else 0.0
-        return nz, v0, self.min_settling_time(nz, v0)
-
-    def check_start(self, x1, x2, ref, t0=None):
-        """
-        Refuse a start whose T is below the admissible settling time or outside kc(0).
-
-        Raises InadmissibleSettlingTime (a ConfigError) with the reason; returns T_min (s).
-        """
-        nz, v0, t_min = self.start_margin(x1, x2, ref, t0)
-        kc0 = self.bt.kc(0.0)
-        if not nz < kc0:
-            raise InadmissibleSettlingTime(
-                f'initial |z1| = {nz:.4g} rad is not inside the barrier kc(0) = {kc0:.4g} rad')
-        if self.config.T < t_min:
-            raise InadmissibleSettlingTime(
-                f'T = {self.config.T:.4g} s is below the admissible {t_min:.4g} s from '
-                f'|z1(0)| = {nz:.4g} rad moving out at {v0:.3g} rad/s (dt = '
-                f'{self.config.dt:g} s, braking {self.a_brake:.4g} rad/s^2)')
-        return t_min
-
-    def reset(self, t0=0.0):
+    def reset(self, t0: float = 0.0) -> None:
         """Start the PPTS clock at t0 (s) and clear the adaptive states and histories."""
         self.t0 = float(t0)
         self.sigma = self.design.sigma(self.t0)
@@ -465,9 +176,9 @@ class PracticalController:
         self.a1_hat = 1.0
         self.a2_hat = 1.0
         self.theta_hat = np.zeros(2)
-        self._prev_ups1 = None
-        self._tau_hist = []
-        self._last_t = None
+        self._prev_ups1: Optional[np.ndarray] = None
+        self._tau_hist: List[np.ndarray] = []
+        self._last_t: Optional[float] = None
         self.saturated = 0
         self.steps = 0
         if self.compiled:
@@ -576,14 +287,16 @@ class PracticalController:
         return (ups1, ups1_dot, z1, z1g, e1, delta, kc, xi1, rho_c.real, sg, g_c.real,
                 iota2.real)
 
-    def virtual_control(self, t, x1, x2, ref):
+    def virtual_control(self, t: float, x1: npt.ArrayLike, x2: npt.ArrayLike,
+                        ref: Reference) -> Tuple[np.ndarray, np.ndarray]:
         """Return (upsilon1, d upsilon1/dt) at t (s) for state (x1, x2), without side effects."""
         out = self._step1(t, np.asarray(x1, dtype=float), np.asarray(x2, dtype=float), ref,
                           update=False)
         return out[0], out[1]
 
     # ----------------------------------------------------------------- step
-    def step(self, t, x1, x2, ref):
+    def step(self, t: float, x1: npt.ArrayLike, x2: npt.ArrayLike,
+             ref: Reference) -> ControlStep:
         """Compute tau (N m) at time t (s) from joint angles x1 (rad), velocities x2 (rad/s)."""
         if self.compiled:
             return self._step_compiled(t, x1, x2, ref)
@@ -591,7 +304,8 @@ class PracticalController:
         x1 = np.asarray(x1, dtype=float)
         x2 = np.asarray(x2, dtype=float)
         if self.delay and cfg.delay_compensation == 'predict' and self.model is not None:
-            x1, x2 = self._predict(x1, x2, self._tau_hist[-self.delay:], cfg.dt)
+            for tau_k in self._tau_hist[-self.delay:]:          # the commands sent since
+                x1, x2 = self._predictor.integrate(x1, x2, tau_k - self.f_hat, cfg.dt)
         (ups1, ups1_dot, z1, z1g, e1, delta, kc, xi1, rho, sg, g1,
          iota2) = self._step1(t, x1, x2, ref)
         e2 = x2 - ref.dx1d
@@ -641,12 +355,12 @@ class PracticalController:
         self.steps += 1
         self._last_t = t
         self.f_hat = f_hat = out[16:18]
-        return _control_step(out[0:2], out[2:4], out[4:6], out[6:8], kc, out[8:10],
-                             out[10:12], out[12:14], rho, sg,
-                             {'xi1': xi1, 'z2': out[14:16], 'k2': k2, 'g1': g1,
-                              'iota1': iota1, 'f_hat': f_hat})
+        return make_control_step(out[0:2], out[2:4], out[4:6], out[6:8], kc, out[8:10],
+                                 out[10:12], out[12:14], rho, sg,
+                                 {'xi1': xi1, 'z2': out[14:16], 'k2': k2, 'g1': g1,
+                                  'iota1': iota1, 'f_hat': f_hat})
 
-    def applied(self, u):
+    def applied(self, u: npt.ArrayLike) -> None:
         """
         Tell the controller the command actually held (after the trigger), for the predictor.
 
@@ -656,8 +370,9 @@ class PracticalController:
             ks = self._ks
             n = int(ks[_ck.S_HIST_N])
             if n:
+                u0, u1 = np.asarray(u, dtype=float).tolist()
                 j = _ck.S_HIST + 2 * n - 2
-                ks[j], ks[j + 1] = float(u[0]), float(u[1])
+                ks[j], ks[j + 1] = u0, u1
             return
         if self._tau_hist:
             self._tau_hist[-1] = np.array(u, dtype=float)
@@ -756,20 +471,3 @@ class PracticalController:
         self.a2_hat = min(max(a2 + cfg.dt * a2_dot, 0.0), cfg.a_hat_max)
         self.theta_hat = np.clip(self.theta_hat + cfg.dt * th_dot, 0.0, 1e4)
         return tau
-
-    def _predict(self, x1, x2, commands, h):
-        """
-        Integrate the nominal model from (x1, x2) over len(commands) holds of h seconds.
-
-        Predictor feedback: the state now from a measurement ``delay`` samples old and the
-        commands sent since.
-        """
-        m, d = self._pm, self._pd
-        q, v = x1.copy(), x2.copy()
-        for tau in commands:
-            u = tau - self.f_hat
-            a1 = pin.aba(m, d, q, v, u)
-            qm, vm = q + 0.5 * h * v, v + 0.5 * h * a1
-            a2 = pin.aba(m, d, qm, vm, u)
-            q, v = q + h * vm, v + h * a2                      # explicit midpoint (RK2)
-        return q, v

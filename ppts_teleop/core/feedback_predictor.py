@@ -11,13 +11,16 @@ For 2-joint arms with a closed form (``dynamics2``) the steps run as a compiled 
 (``compiled``, default: see ``core.numerics``); pinocchio's ABA is the reference.
 """
 import math
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ppts_teleop.core.dynamics2 import midpoint2, Planar2
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.numerics import use_compiled
+from ppts_teleop.core.robot_model import RobotModel
 
 __all__ = ['FeedbackPredictor']
 
@@ -31,7 +34,8 @@ class FeedbackPredictor:
     assumed time from sending a command to the plant applying it.
     """
 
-    def __init__(self, model, max_step=5e-4, max_age=0.05, command_delay=0.0, compiled=None):
+    def __init__(self, model: RobotModel, max_step: float = 5e-4, max_age: float = 0.05,
+                 command_delay: float = 0.0, compiled: Optional[bool] = None):
         self._pm = model.model
         self._pd = model.model.createData()
         self.max_step = float(max_step)
@@ -42,7 +46,14 @@ class FeedbackPredictor:
         self.compiled = planar2 is not None
         self._k = planar2.k if planar2 is not None else None
 
-    def _integrate(self, q, v, tau, span):
+    def integrate(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                  span: float) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return (q, v) after ``span`` (s) under the torque tau (N m) held, from (q, v).
+
+        ceil(span / max_step) explicit-midpoint (RK2) steps of equal length, at least one; the
+        controller's delay predictor calls it once per held command (span = max_step = dt).
+        """
         n = max(1, int(math.ceil(span / self.max_step)))
         h = span / n
         if self.compiled:
@@ -57,7 +68,9 @@ class FeedbackPredictor:
             q, v = q + h * vm, v + h * a2                  # explicit midpoint (RK2)
         return q, v
 
-    def predict(self, q, v, tau, stamp, t, commands=()):
+    def predict(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, stamp: float,
+                t: float, commands: Sequence[Tuple[float, npt.ArrayLike]] = ()
+                ) -> Tuple[np.ndarray, np.ndarray]:
         """
         Return (q, v) at time t (s) from the state (q, v) measured at ``stamp`` (s).
 
@@ -85,8 +98,8 @@ class FeedbackPredictor:
                 continue
             if applied >= t:
                 break
-            q, v = self._integrate(q, v, tau, applied - start)
+            q, v = self.integrate(q, v, tau, applied - start)
             start, tau = applied, np.asarray(u, dtype=float)
         if t > start:
-            q, v = self._integrate(q, v, tau, t - start)
+            q, v = self.integrate(q, v, tau, t - start)
         return q, v

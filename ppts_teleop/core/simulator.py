@@ -11,10 +11,12 @@ sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 
 from dataclasses import dataclass, field
 import math
+from typing import Any, Optional
 
 import numpy as np
 
 from ppts_teleop.core.closed_loop import ClosedLoop, STOP
+from ppts_teleop.core.controller import Controller
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.sim_hardware import check_substeps, SimHardware
 
@@ -84,9 +86,10 @@ def _attr(step, name, default):
     return getattr(step, name, default)
 
 
-def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_control=1e-3,
-             constraint=None, feedback_delay_steps=0, t0=None, torque_abort=1e9,
-             on_step=None, x1d_fn=None):
+def simulate(controller: Controller, plant: Any, reference_fn: Any, trigger: Any = None,
+             t_end: float = 2.0, dt_control: float = 1e-3, constraint: Any = None,
+             feedback_delay_steps: int = 0, t0: Optional[float] = None,
+             torque_abort: float = 1e9, on_step: Any = None, x1d_fn: Any = None) -> SimResult:
     """
     Run the closed loop from the plant's current state and time to t_end (s).
 
