@@ -119,10 +119,10 @@ class Progress:
     def __init__(self, quiet):
         from std_msgs.msg import String
 
-        from ppts_teleop.tools.probe import Probe
+        from ppts_teleop.nodes.background import BackgroundNode
 
         self.quiet = quiet
-        self.probe = Probe('teleop_demo_progress', signal_handlers=False)
+        self.probe = BackgroundNode('teleop_demo_progress', signal_handlers=False)
         self.summaries = self.probe.subscribe('/remote/summary', String, qos=10)
 
     @property
