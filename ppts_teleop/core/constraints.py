@@ -10,13 +10,18 @@ For exponential kc and delta_kc the bounds and delta_kc are evaluated by a compi
 
 from dataclasses import dataclass
 import math
+from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.numerics import kernel, use_compiled
 
 __all__ = ['ExpDecay', 'BiasTransformation']
+
+Vector = np.ndarray                        # one value per joint
+Pair = Tuple[np.ndarray, np.ndarray]       # (lower, upper) or similar
 
 
 @dataclass(frozen=True)
@@ -31,7 +36,7 @@ class ExpDecay:
     rate: float
     floor: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ('amplitude', 'rate', 'floor'):
             if not math.isfinite(getattr(self, name)):
                 raise ConfigError(f'ExpDecay.{name} must be finite, got {getattr(self, name)!r}')
@@ -39,7 +44,7 @@ class ExpDecay:
             raise ConfigError(f'ExpDecay.rate must be >= 0, got {self.rate!r}')
 
     @classmethod
-    def from_any(cls, spec):
+    def from_any(cls, spec: Any) -> 'ExpDecay':
         """Build from an ExpDecay, a dict {amplitude, rate, floor} or a 3-sequence."""
         if isinstance(spec, cls):
             return spec
@@ -54,23 +59,23 @@ class ExpDecay:
             raise ConfigError(f'cannot read an ExpDecay from {spec!r}') from None
         return cls(float(amplitude), float(rate), float(floor))
 
-    def value(self, t):
+    def value(self, t: float) -> float:
         """Return f(t)."""
         return self.amplitude * math.exp(-self.rate * t) + self.floor
 
-    def d1(self, t):
+    def d1(self, t: float) -> float:
         """Return df/dt (per s)."""
         return -self.rate * self.amplitude * math.exp(-self.rate * t)
 
-    def d2(self, t):
+    def d2(self, t: float) -> float:
         """Return d2f/dt2 (per s^2)."""
         return self.rate ** 2 * self.amplitude * math.exp(-self.rate * t)
 
-    def d3(self, t):
+    def d3(self, t: float) -> float:
         """Return d3f/dt3 (per s^3)."""
         return -self.rate ** 3 * self.amplitude * math.exp(-self.rate * t)
 
-    def all(self, t):  # noqa: A003 (the values of all orders at once)
+    def all(self, t: float) -> Tuple[float, float, float, float]:  # noqa: A003 (the values of all orders at once)
         """Return (f, f', f'', f''') at t, sharing one exponential."""
         e = self.amplitude * math.exp(-self.rate * t)
         r = self.rate
@@ -106,7 +111,8 @@ class BiasTransformation:
     Remark 7 takes the largest, which would not).  Units: rad for joint errors.
     """
 
-    def __init__(self, kc, delta_kc, lower=None, upper=None, compiled=None):
+    def __init__(self, kc: Any, delta_kc: Sequence[Any], lower: Optional[Sequence[Any]] = None,
+                 upper: Optional[Sequence[Any]] = None, compiled: Optional[bool] = None):
         self._kc = kc
         self._delta = tuple(delta_kc)
         self.n = len(self._delta)
@@ -127,7 +133,8 @@ class BiasTransformation:
             raise ConfigError(f'kc(0) must be positive, got {kc.value(0.0)!r}')
 
     @classmethod
-    def from_kc_delta(cls, kc, delta_kc, compiled=None):
+    def from_kc_delta(cls, kc: Any, delta_kc: Sequence[Any],
+                      compiled: Optional[bool] = None) -> 'BiasTransformation':
         """Build the paper's form: kc an ExpDecay, delta_kc a list of ExpDecay (one per joint)."""
         kc = ExpDecay.from_any(kc)
         delta = [ExpDecay.from_any(d) for d in delta_kc]
@@ -136,7 +143,8 @@ class BiasTransformation:
         return cls(kc, delta, compiled=compiled)
 
     @classmethod
-    def from_bounds(cls, lower_fns, upper_fns):
+    def from_bounds(cls, lower_fns: Sequence[Any],
+                    upper_fns: Sequence[Any]) -> 'BiasTransformation':
         """User bounds lower_j(t) < e1_j < upper_j(t) (objects with value/d1/d2/d3)."""
         if len(lower_fns) != len(upper_fns):
             raise ConfigError('lower and upper bounds need the same number of joints')
@@ -149,29 +157,29 @@ class BiasTransformation:
         return cls(kc, delta, lower_fns, upper_fns)
 
     # kc(t) and its derivatives (rad, rad/s, rad/s^2, rad/s^3)
-    def kc(self, t):
+    def kc(self, t: float) -> float:
         """Evaluate kc at t (rad)."""
         return self._kc.value(t)
 
-    def kc_d1(self, t):
+    def kc_d1(self, t: float) -> float:
         """Return dkc/dt."""
         return self._kc.d1(t)
 
-    def kc_d2(self, t):
+    def kc_d2(self, t: float) -> float:
         """Return d2kc/dt2."""
         return self._kc.d2(t)
 
-    def kc_d3(self, t):
+    def kc_d3(self, t: float) -> float:
         """Return d3kc/dt3."""
         return self._kc.d3(t)
 
-    def kc_all(self, t):
+    def kc_all(self, t: float) -> Tuple[float, float, float]:
         """Return (kc, kc', kc'') at t."""
         if self._exp:
             return self._kc.all(t)[:3]
         return self._kc.value(t), self._kc.d1(t), self._kc.d2(t)
 
-    def delta_kc(self, t):
+    def delta_kc(self, t: float) -> Vector:
         """Evaluate delta_kc per joint at t (rad), numpy array."""
         if self.compiled:
             return _exp_delta(float(t), self._amp, self._rate, self._floor)
@@ -179,25 +187,25 @@ class BiasTransformation:
             return self._amp * np.exp(-self._rate * t) + self._floor
         return np.array([d.value(t) for d in self._delta])
 
-    def delta_kc_d1(self, t):
+    def delta_kc_d1(self, t: float) -> Vector:
         """Return d delta_kc / dt per joint."""
         if self._exp:
             return -self._rate * self._amp * np.exp(-self._rate * t)
         return np.array([d.d1(t) for d in self._delta])
 
-    def delta_kc_d2(self, t):
+    def delta_kc_d2(self, t: float) -> Vector:
         """Return d2 delta_kc / dt2 per joint."""
         if self._exp:
             return self._rate ** 2 * self._amp * np.exp(-self._rate * t)
         return np.array([d.d2(t) for d in self._delta])
 
-    def delta_kc_d3(self, t):
+    def delta_kc_d3(self, t: float) -> Vector:
         """Return d3 delta_kc / dt3 per joint."""
         if self._exp:
             return -self._rate ** 3 * self._amp * np.exp(-self._rate * t)
         return np.array([d.d3(t) for d in self._delta])
 
-    def delta_all(self, t):
+    def delta_all(self, t: float) -> Tuple[Vector, Vector, Vector]:
         """Return (delta_kc, delta_kc', delta_kc'') per joint at t."""
         if self._exp:
             if self._one_rate:
@@ -207,9 +215,9 @@ class BiasTransformation:
             return e + self._floor, -self._rate * e, self._rate ** 2 * e
         return self.delta_kc(t), self.delta_kc_d1(t), self.delta_kc_d2(t)
 
-    def bounds(self, t):
+    def bounds(self, t: float) -> Pair:
         """Return (lower, upper) per joint on e1 (rad): user bounds, or -kc - delta, kc - delta."""
-        if self._lower is not None:
+        if self._lower is not None and self._upper is not None:
             return (np.array([f.value(t) for f in self._lower]),
                     np.array([f.value(t) for f in self._upper]))
         if self.compiled:
@@ -220,7 +228,7 @@ class BiasTransformation:
         d = self.delta_kc(t)
         return -kc - d, kc - d
 
-    def bounds_many(self, ts):
+    def bounds_many(self, ts: npt.ArrayLike) -> Pair:
         """Return (lower, upper) of shape (len(ts), n) for an array of times ts (s)."""
         ts = np.asarray(ts, dtype=float)
         if self.compiled:
@@ -233,18 +241,18 @@ class BiasTransformation:
         pairs = [self.bounds(t) for t in ts]
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
-    def delta_many(self, ts):
+    def delta_many(self, ts: npt.ArrayLike) -> np.ndarray:
         """Return delta_kc of shape (len(ts), n) for an array of times ts (s)."""
         ts = np.asarray(ts, dtype=float)
         if self._exp:
             return self._amp * np.exp(-np.outer(ts, self._rate)) + self._floor
         return np.array([self.delta_kc(t) for t in ts])
 
-    def z1(self, t, e1):
+    def z1(self, t: float, e1: npt.ArrayLike) -> Vector:
         """Return z1 = e1 + delta_kc (bias transformation, Step 1)."""
         return np.asarray(e1, dtype=float) + self.delta_kc(t)
 
-    def e1(self, t, z1):
+    def e1(self, t: float, z1: npt.ArrayLike) -> Vector:
         """Inverse map e1 = z1 - delta_kc."""
         return np.asarray(z1, dtype=float) - self.delta_kc(t)
 

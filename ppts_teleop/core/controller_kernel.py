@@ -15,11 +15,15 @@ test/core/test_controller_kernel.py.
 """
 import cmath
 import math
+from typing import Optional, TYPE_CHECKING
 
 import numpy as np
 
-from ppts_teleop.core.dynamics2 import _nle_terms, midpoint2
+from ppts_teleop.core.dynamics2 import _nle_terms, midpoint2, Planar2
 from ppts_teleop.core.numerics import kernel
+
+if TYPE_CHECKING:
+    from ppts_teleop.core.controller_practical import PracticalController
 
 __all__ = ['N_OUT', 'N_STATE', 'MAX_DELAY', 'pack', 'practical_step2', 'supports']
 
@@ -39,14 +43,15 @@ N_PARAMS = P_K + 17
 _DIST = {'off': 0.0, 'leakage': 1.0, 'projection': 2.0}
 
 
-def supports(ctl, planar2):
+def supports(ctl: 'PracticalController', planar2: Optional[Planar2]) -> bool:
     """Return True when the kernel covers controller ``ctl`` (closed form ``planar2`` or None)."""
     cfg = ctl.config
     return (planar2 is not None and ctl.n == 2 and cfg.known_input_gain and cfg.model_based
             and ctl.bt._exp and ctl.delay <= MAX_DELAY)
 
 
-def pack(ctl, planar2, h, r_max, s_max):
+def pack(ctl: 'PracticalController', planar2: Planar2, h: float, r_max: float,
+         s_max: float) -> np.ndarray:
     """Constants p of controller ``ctl`` (values computed exactly as the reference does)."""
     cfg = ctl.config
     design = ctl.design
@@ -93,7 +98,8 @@ def _scale_into(v0, v1, b0, b1, l0, l1):
 
 
 @kernel
-def practical_step2(t, x1, x2, x1d, dx1d, ddx1d, s, p, out):
+def practical_step2(t: float, x1: np.ndarray, x2: np.ndarray, x1d: np.ndarray, dx1d: np.ndarray,
+                    ddx1d: np.ndarray, s: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     """
     One control period at t (s) from x1 (rad), x2 (rad/s) and the reference; updates s.
 

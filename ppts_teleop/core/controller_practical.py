@@ -144,11 +144,10 @@ class PracticalController:
         self._il = np.tril_indices(n, -1)
         planar2 = Planar2.identify(model) if model is not None and use_compiled(compiled) else None
         self.compiled = planar2 is not None and _ck.supports(self, planar2)
-        if self.compiled:
+        if planar2 is not None and self.compiled:
             self._kp = _ck.pack(self, planar2, _H, _R_MAX, _S_MAX)
             self._ks = np.zeros(_ck.N_STATE)
         self.reset(0.0)
-
         if cfg.check_settling_time:
             self.admissible.check_config()
 

@@ -13,6 +13,7 @@ old; every older grid point it passed is a miss too (that period never started).
 2
 """
 import math
+from typing import Optional
 
 __all__ = ['DeadlineMonitor']
 
@@ -20,15 +21,15 @@ __all__ = ['DeadlineMonitor']
 class DeadlineMonitor:
     """Count late and skipped periods of a loop of period ``period`` (s)."""
 
-    def __init__(self, period):
+    def __init__(self, period: float):
         if not period > 0.0:
             raise ValueError(f'period must be > 0, got {period}')
         self.period = float(period)
-        self.due = None
+        self.due: Optional[float] = None
         self.misses = 0
         self.ticks = 0
 
-    def tick(self, now):
+    def tick(self, now: float) -> int:
         """Record a period started at ``now`` (s); return the misses it adds."""
         self.ticks += 1
         if self.due is None or now < self.due - self.period:

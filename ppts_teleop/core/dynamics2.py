@@ -8,6 +8,7 @@ pinocchio model and keeps them only if they reproduce it; the kernels below take
 array ``k`` (see :attr:`Planar2.k`).  Planar robot and SCARA both qualify.
 """
 import math
+from typing import Any, Callable, Optional, Tuple
 
 import numpy as np
 
@@ -15,11 +16,14 @@ from ppts_teleop.core.numerics import kernel
 
 __all__ = ['Planar2', 'accel2', 'mass_nle2', 'midpoint2', 'rk4_run2', 'rk4_step2']
 
+Accel = Tuple[float, float]          # (q1'', q2'') in rad/s^2
+State2 = Tuple[float, float, float, float]   # (q1, q2, v1, v2)
+
 
 class Planar2:
     """The closed form above, identified from a RobotModel (:meth:`identify`)."""
 
-    def __init__(self, A, B, S, gq):
+    def __init__(self, A: np.ndarray, B: np.ndarray, S: np.ndarray, gq: np.ndarray):
         self.A, self.B, self.S, self.gq = A, B, S, gq
         self._k = tuple(float(x) for x in (
             A[0, 0], B[0, 0], S[0, 0], A[0, 1], B[0, 1], S[0, 1], A[1, 1], B[1, 1], S[1, 1],
@@ -27,7 +31,7 @@ class Planar2:
         self.k = np.array(self._k)
 
     @classmethod
-    def identify(cls, model, tol=1e-9):
+    def identify(cls, model: Any, tol: float = 1e-9) -> Optional['Planar2']:
         """Fit the closed form from pinocchio samples; return it if it verifies, else None."""
         if model.nq != 2:
             return None
@@ -62,17 +66,19 @@ class Planar2:
                 return None
         return fast
 
-    def accel(self, q1, q2, v1, v2, u1, u2):
+    def accel(self, q1: float, q2: float, v1: float, v2: float, u1: float,
+              u2: float) -> Accel:
         """Joint accelerations (floats) for torques u1, u2 (N m)."""
         return self.accel_fn()(q1, q2, v1, v2, u1, u2)
 
-    def accel_fn(self):
+    def accel_fn(self) -> Callable[[float, float, float, float, float, float], Accel]:
         """Return a fast closure accel(q1, q2, v1, v2, u1, u2) with the constants bound."""
         (a11, b11, s11, a12, b12, s12_, a22, b22, s22,
          g10, g11, g12, g13, g20, g21, g22, g23) = self._k
         cos, sin = math.cos, math.sin
 
-        def accel(q1, q2, v1, v2, u1, u2):
+        def accel(q1: float, q2: float, v1: float, v2: float, u1: float,
+                  u2: float) -> Accel:
             c2, s2 = cos(q2), sin(q2)
             m11 = a11 + b11 * c2 + s11 * s2
             m12 = a12 + b12 * c2 + s12_ * s2
@@ -92,7 +98,8 @@ class Planar2:
 
 
 @kernel
-def _nle_terms(k, q1, q2, v1, v2):
+def _nle_terms(k: np.ndarray, q1: float, q2: float, v1: float,
+               v2: float) -> Tuple[float, float, float, float, float]:
     """M entries and C v + G of the closed form (helper of the kernels)."""
     c2, s2 = math.cos(q2), math.sin(q2)
     m11 = k[0] + k[1] * c2 + k[2] * s2
@@ -111,7 +118,8 @@ def _nle_terms(k, q1, q2, v1, v2):
 
 
 @kernel
-def accel2(k, q1, q2, v1, v2, u1, u2):
+def accel2(k: np.ndarray, q1: float, q2: float, v1: float, v2: float, u1: float,
+           u2: float) -> Accel:
     """Return v' = M^-1 (u - C v - G) (rad/s^2, two floats) for torques u (N m)."""
     m11, m12, m22, n1, n2 = _nle_terms(k, q1, q2, v1, v2)
     r1 = u1 - n1
@@ -121,7 +129,8 @@ def accel2(k, q1, q2, v1, v2, u1, u2):
 
 
 @kernel
-def mass_nle2(k, q1, q2, v1, v2):
+def mass_nle2(k: np.ndarray, q1: float, q2: float, v1: float,
+              v2: float) -> Tuple[np.ndarray, np.ndarray]:
     """Return (M (2x2), C v + G (2,)) at (q, v): what pinocchio's crba and nle give."""
     m11, m12, m22, n1, n2 = _nle_terms(k, q1, q2, v1, v2)
     M = np.empty((2, 2))
@@ -136,7 +145,8 @@ def mass_nle2(k, q1, q2, v1, v2):
 
 
 @kernel
-def midpoint2(k, q1, q2, v1, v2, u1, u2, h, n):
+def midpoint2(k: np.ndarray, q1: float, q2: float, v1: float, v2: float, u1: float, u2: float,
+              h: float, n: int) -> State2:
     """Integrate n explicit midpoint (RK2) steps of h (s) holding u (N m); return q and v."""
     for _ in range(n):
         a1, b1 = accel2(k, q1, q2, v1, v2, u1, u2)
@@ -149,7 +159,8 @@ def midpoint2(k, q1, q2, v1, v2, u1, u2, h, n):
 
 
 @kernel
-def _rk4(k, q1, q2, v1, v2, u1, u2, dt, h):
+def _rk4(k: np.ndarray, q1: float, q2: float, v1: float, v2: float, u1: float, u2: float,
+         dt: float, h: float) -> State2:
     """One classical RK4 step of dt (h = dt / 2) holding u; return q1, q2, v1, v2."""
     a1, b1 = accel2(k, q1, q2, v1, v2, u1, u2)
     pv1, pv2 = v1 + h * a1, v2 + h * b1
@@ -166,7 +177,9 @@ def _rk4(k, q1, q2, v1, v2, u1, u2, dt, h):
 
 
 @kernel
-def rk4_run2(c, q, v, t, u, n_steps, mode, dist, table, q_out):
+def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarray, n_steps: int,
+             mode: int, dist: np.ndarray, table: np.ndarray,
+             q_out: np.ndarray) -> Tuple[np.ndarray, float]:
     """
     RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
 
@@ -205,7 +218,8 @@ def rk4_run2(c, q, v, t, u, n_steps, mode, dist, table, q_out):
 
 
 @kernel
-def rk4_step2(c, q, v, t, u):
+def rk4_step2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float,
+              u: np.ndarray) -> Tuple[np.ndarray, float]:
     """One step of :func:`rk4_run2` without disturbance (the per-step fast path)."""
     dt = c[19]
     u1c = min(max(u[0], -c[17]), c[17])

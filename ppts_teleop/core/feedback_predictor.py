@@ -56,9 +56,10 @@ class FeedbackPredictor:
         """
         n = max(1, int(math.ceil(span / self.max_step)))
         h = span / n
-        if self.compiled:
+        k = self._k
+        if k is not None:                                  # the compiled path
             (q1, q2), (v1, v2), (u1, u2) = q.tolist(), v.tolist(), tau.tolist()
-            q1, q2, v1, v2 = midpoint2(self._k, q1, q2, v1, v2, u1, u2, h, n)
+            q1, q2, v1, v2 = midpoint2(k, q1, q2, v1, v2, u1, u2, h, n)
             return np.array((q1, q2)), np.array((v1, v2))
         m, d = self._pm, self._pd
         for _ in range(n):

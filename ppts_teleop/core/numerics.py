@@ -17,25 +17,27 @@ from contextlib import contextmanager
 import os
 import sys
 import time
+from typing import Any, Callable, cast, Iterator, List, Optional, Sequence, TypeVar
 
 try:
     import numba
 except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
-    numba = None
+    numba = None  # type: ignore[assignment]
 
 __all__ = ['ENV', 'available', 'compiled_default', 'forced', 'kernel', 'use_compiled',
            'warm_up']
 
 ENV = 'PPTS_NUMERICS'
-_forced = []
+_forced: List[bool] = []
+F = TypeVar('F', bound=Callable[..., Any])
 
 
-def available():
+def available() -> bool:
     """Return True when numba can be imported (the compiled path exists)."""
     return numba is not None
 
 
-def compiled_default():
+def compiled_default() -> bool:
     """Return True unless PPTS_NUMERICS=reference, :func:`forced` or a missing numba say no."""
     if _forced:
         return _forced[-1] and numba is not None
@@ -43,7 +45,7 @@ def compiled_default():
 
 
 @contextmanager
-def forced(compiled):
+def forced(compiled: bool) -> Iterator[None]:
     """Within the block, objects built with ``compiled=None`` take this path (bool)."""
     _forced.append(bool(compiled))
     try:
@@ -52,21 +54,21 @@ def forced(compiled):
         _forced.pop()
 
 
-def use_compiled(compiled):
+def use_compiled(compiled: Optional[bool]) -> bool:
     """Resolve a ``compiled`` argument: None -> :func:`compiled_default`, else bool (and numba)."""
     if compiled is None:
         return compiled_default()
     return bool(compiled) and numba is not None
 
 
-def kernel(fn):
+def kernel(fn: F) -> F:
     """Compile ``fn`` with numba (nopython, cached, IEEE arithmetic); identity without numba."""
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, fastmath=False)(fn)
+    return cast(F, numba.njit(cache=True, nogil=True, fastmath=False)(fn))
 
 
-def warm_up():
+def warm_up() -> float:
     """
     Compile (or load from the cache) every kernel with the argument types the core uses.
 
@@ -111,7 +113,7 @@ def warm_up():
     return time.perf_counter() - started
 
 
-def main(argv=None):
+def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``python -m ppts_teleop.core.numerics``: warm the kernel cache."""
     if not available():
         print('numba is not installed: the reference (NumPy) numerics are used')

@@ -11,25 +11,34 @@ Python loop below is its reference.  A disturbance with a ``sinusoid_noise(t_end
 kernel; any other callable is evaluated here, once per plant step.
 """
 
+from typing import Any, Callable, Optional, Tuple
+
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ppts_teleop.core.dynamics2 import Planar2 as _Planar2, rk4_run2, rk4_step2
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.numerics import use_compiled
+from ppts_teleop.core.robot_model import RobotModel
 
 __all__ = ['Plant']
+
+State = Tuple[np.ndarray, np.ndarray]      # (q rad, v rad/s)
 
 
 class Plant:
     """Plant of a RobotModel integrated with classical RK4 at a fixed step dt (s)."""
 
-    def __init__(self, model, dt, effort_limit=None, disturbance=None, fast=True, compiled=None):
+    def __init__(self, model: RobotModel, dt: float, effort_limit: Optional[npt.ArrayLike] = None,
+                 disturbance: Optional[Callable[[float], Any]] = None, fast: bool = True,
+                 compiled: Optional[bool] = None):
         if not (dt > 0.0):
             raise ConfigError(f'plant dt must be positive, got {dt!r}')
         self.model = model
         self.dt = float(dt)
         self.nq = model.nq
+        self.effort_limit: Optional[np.ndarray]
         if effort_limit is None:
             self.effort_limit = None
         else:
@@ -43,7 +52,7 @@ class Plant:
         self._fast = _Planar2.identify(model) if fast else None
         self._accel = self._fast.accel_fn() if self._fast is not None else None
         self.compiled = self._fast is not None and use_compiled(compiled)
-        if self.compiled:
+        if self._fast is not None and self.compiled:
             lim = np.full(2, np.inf) if self.effort_limit is None else self.effort_limit
             self._c = np.concatenate((self._fast.k, lim, [self.dt]))   # see rk4_run2
             self._no_q = np.empty((0, 2))
@@ -51,7 +60,7 @@ class Plant:
             self._dist = np.zeros(5)
         self.reset(np.zeros(self.nq), np.zeros(self.nq))
 
-    def reset(self, q, v, t=0.0):
+    def reset(self, q: npt.ArrayLike, v: npt.ArrayLike, t: float = 0.0) -> None:
         """Set the state: joint positions q (rad), velocities v (rad/s), time t (s)."""
         self.q = np.array(q, dtype=float).reshape(self.nq)
         self.v = np.array(v, dtype=float).reshape(self.nq)
@@ -59,27 +68,27 @@ class Plant:
         self.steps = 0
         self.last_u = np.zeros(self.nq)
 
-    def run(self, u, n_steps, q_out=None):
+    def run(self, u: npt.ArrayLike, n_steps: int, q_out: Optional[np.ndarray] = None) -> State:
         """Advance n_steps holding u (N m); q after step i goes to q_out[i]; return (q, v)."""
         if self.compiled:
             return self._run_compiled(u, n_steps, q_out)
-        if self._fast is None:
+        acc = self._accel
+        if acc is None:
             for i in range(n_steps):
                 self.step(u)
                 if q_out is not None:
                     q_out[i] = self.q
             return self.q, self.v
-        u = np.asarray(u, dtype=float)
+        ua = np.asarray(u, dtype=float)
         if self.effort_limit is not None:
-            u = np.clip(u, -self.effort_limit, self.effort_limit)
-        acc = self._accel
+            ua = np.clip(ua, -self.effort_limit, self.effort_limit)
         dt = self.dt
         h = 0.5 * dt
         q1, q2 = float(self.q[0]), float(self.q[1])
         v1, v2 = float(self.v[0]), float(self.v[1])
         t = self.t
         dist = getattr(self.disturbance, 'pair', self.disturbance)
-        u1c, u2c = float(u[0]), float(u[1])
+        u1c, u2c = float(ua[0]), float(ua[1])
         for i in range(n_steps):
             if dist is not None:
                 f0, f1 = dist(t + h)                             # eq. (42): ... + f = u
@@ -105,7 +114,7 @@ class Plant:
         self.t = t
         self.q = np.array([q1, q2])
         self.v = np.array([v1, v2])
-        self.last_u = u
+        self.last_u = ua
         return self.q, self.v
 
     def _run_compiled(self, u, n_steps, q_out):
@@ -146,29 +155,29 @@ class Plant:
             t += self.dt
         return table
 
-    def step(self, u):
+    def step(self, u: npt.ArrayLike) -> State:
         """Advance one dt holding the torque u (N m); return (q, v) after the step."""
         if self.compiled:
             return self._run_compiled(u, 1, None)
         if self._fast is not None:
             return self.run(u, 1)
-        u = np.asarray(u, dtype=float)
+        ua = np.asarray(u, dtype=float)
         if self.effort_limit is not None:
-            u = np.clip(u, -self.effort_limit, self.effort_limit)
+            ua = np.clip(ua, -self.effort_limit, self.effort_limit)
         dt = self.dt
         if self.disturbance is not None:
-            u = u - self.disturbance(self.t + 0.5 * dt)  # eq. (42): M v' + C v + G + f = u
-        self.last_u = u
+            ua = ua - self.disturbance(self.t + 0.5 * dt)  # eq. (42): M v' + C v + G + f = u
+        self.last_u = ua
         m, d = self._pm, self._pd
         q, v = self.q, self.v
         h = 0.5 * dt
-        a1 = pin.aba(m, d, q, v, u)
+        a1 = pin.aba(m, d, q, v, ua)
         q2, v2 = q + h * v, v + h * a1
-        a2 = pin.aba(m, d, q2, v2, u)
+        a2 = pin.aba(m, d, q2, v2, ua)
         q3, v3 = q + h * v2, v + h * a2
-        a3 = pin.aba(m, d, q3, v3, u)
+        a3 = pin.aba(m, d, q3, v3, ua)
         q4, v4 = q + dt * v3, v + dt * a3
-        a4 = pin.aba(m, d, q4, v4, u)
+        a4 = pin.aba(m, d, q4, v4, ua)
         self.q = q + (dt / 6.0) * (v + 2.0 * (v2 + v3) + v4)
         self.v = v + (dt / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
         self.steps += 1

@@ -31,8 +31,10 @@ the reference.
 from collections import deque
 from dataclasses import dataclass
 import math
+from typing import Deque, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.numerics import kernel, use_compiled
@@ -63,7 +65,7 @@ class ReferenceConfig:
     latency_window: int = 200
     max_catch_up: float = 0.05
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ('dt', 'omega', 'v_max', 'a_max', 'max_catch_up'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -80,7 +82,7 @@ class ReferenceConfig:
 class ReferenceGenerator:
     """Smooth (x1d, dx1d, ddx1d) at the control rate from IK samples; see the module doc."""
 
-    def __init__(self, config, n=2, compiled=None):
+    def __init__(self, config: ReferenceConfig, n: int = 2, compiled: Optional[bool] = None):
         self.config = config
         self.compiled = use_compiled(compiled)
         self.n = int(n)
@@ -95,26 +97,26 @@ class ReferenceGenerator:
         self._Ad = E[:3, :3]
         self._Bd = E[:3, 3]
         self._Adc, self._Bdc = self._Ad.copy(), self._Bd.copy()   # contiguous, for the kernel
-        self._samples = deque(maxlen=64)
-        self._delays = deque(maxlen=config.latency_window)
-        self.state = None  # 3 x n: rows position, velocity, acceleration
-        self.t = None
+        self._samples: Deque[Tuple[float, np.ndarray]] = deque(maxlen=64)
+        self._delays: Deque[float] = deque(maxlen=config.latency_window)
+        self.state: Optional[np.ndarray] = None  # 3 x n: rows position, velocity, acceleration
+        self.t: Optional[float] = None           # local time (s) of the state
         self.rejected = 0
         self.out_of_order = 0
         self.stamp_in_use = math.nan
         self._min_delay = 0.0
 
     @property
-    def ready(self):
+    def ready(self) -> bool:
         """Tell whether a sample has arrived yet (the reference is defined)."""
         return self.state is not None
 
     @property
-    def newest_stamp(self):
+    def newest_stamp(self) -> float:
         """Stamp (s) of the newest accepted sample, NaN before the first."""
         return self._samples[-1][0] if self._samples else math.nan
 
-    def add_sample(self, stamp, arrival, q):
+    def add_sample(self, stamp: float, arrival: float, q: npt.ArrayLike) -> None:
         """
         Accept the joint-space sample ``q`` (rad) stamped ``stamp`` and received at ``arrival``.
 
@@ -139,7 +141,7 @@ class ReferenceGenerator:
             self.t = float(arrival)
             self.stamp_in_use = float(stamp)
 
-    def playback_time(self, t):
+    def playback_time(self, t: float) -> float:
         """Time (s, stamp scale) whose interpolated sample drives the filter at local time t."""
         return t - self._min_delay - self.config.lead
 
@@ -166,19 +168,19 @@ class ReferenceGenerator:
         q0, q1, lam, stamp = self._bracket(tp)
         return (q0 if q1 is q0 else q0 + lam * (q1 - q0)), stamp
 
-    def reset(self, q, t):
+    def reset(self, q: npt.ArrayLike, t: float) -> None:
         """Restart the filter at rest at ``q`` (rad), local time t (s); samples are kept."""
         self.state = np.zeros((3, self.n))
         self.state[0] = np.asarray(q, dtype=float).reshape(self.n)
         self.t = float(t)
 
-    def step(self, t):
+    def step(self, t: float) -> Reference:
         """
         Advance to local time t (s) in control steps; return the Reference at t.
 
         Before the first sample there is no reference: DomainError.
         """
-        if self.state is None:
+        if self.state is None or self.t is None:          # (both set by the first sample)
             raise DomainError('no command sample yet: the reference is undefined')
         cfg = self.config
         if t < self.t or t - self.t > cfg.max_catch_up:
@@ -199,7 +201,7 @@ class ReferenceGenerator:
             self.stamp_in_use = stamp
         return Reference(self.state[0].copy(), self.state[1].copy(), self.state[2].copy())
 
-    def current(self):
+    def current(self) -> Reference:
         """Return the Reference at the last step, not advancing (DomainError before a sample)."""
         if self.state is None:
             raise DomainError('no command sample yet: the reference is undefined')

@@ -8,6 +8,7 @@ V(t_T) <= b/alpha and V stays below b/alpha afterwards.  With V >= |z1|^2/2 this
 
 from dataclasses import dataclass
 import math
+from typing import Any, Optional, Tuple
 
 import numpy as np
 
@@ -18,7 +19,7 @@ __all__ = ['Sigma', 'PPTSDesign', 'damped_reciprocal', 'comparison_solution', 'L
 LN2 = math.log(2.0)
 
 
-def damped_reciprocal(x, iota):
+def damped_reciprocal(x: Any, iota: float) -> Any:
     """
     Return x / (x*x + iota*iota), the damped reciprocal of Remark 5 (1/x for |x| >> iota).
 
@@ -39,7 +40,7 @@ class Sigma:
     alpha: float
     t0: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (self.T > 0.0 and math.isfinite(self.T)):
             raise ConfigError(f'settling time T must be positive and finite, got {self.T!r}')
         if not (0.0 < self.alpha <= LN2 / self.T * (1.0 + 1e-12)):
@@ -47,25 +48,25 @@ class Sigma:
                 f'alpha must be in (0, ln2/T] = (0, {LN2 / self.T:.6g}], got {self.alpha!r}')
 
     @property
-    def t_T(self):
+    def t_T(self) -> float:
         """Return the settling instant t0 + T (s)."""
         return self.t0 + self.T
 
-    def value(self, t):
+    def value(self, t: float) -> float:
         """Return sigma(t) (dimensionless), eq. (2)."""
         t_T = self.t0 + self.T
         if t < t_T:
             return math.exp(self.alpha * (t_T - t)) - 1.0  # eq. (2), t in [t0, t_T)
         return math.exp(self.alpha * (t - t_T))  # eq. (2), t >= t_T
 
-    def rate(self, t):
+    def rate(self, t: float) -> float:
         """Return d sigma / dt (1/s); the right derivative at t_T (Remark 3)."""
         t_T = self.t0 + self.T
         if t < t_T:
             return -self.alpha * math.exp(self.alpha * (t_T - t))
         return self.alpha * math.exp(self.alpha * (t - t_T))
 
-    def rho(self, t, a, iota_sigma=0.0):
+    def rho(self, t: float, a: float, iota_sigma: float = 0.0) -> float:
         """Return rho = a + |sigma'| / sigma (1/s); iota_sigma > 0: damped (Remark 5)."""
         s = self.value(t)
         if iota_sigma > 0.0:
@@ -88,7 +89,8 @@ class PPTSDesign:
     b: float
 
     @classmethod
-    def from_spec(cls, T, eps, a, alpha=None):
+    def from_spec(cls, T: float, eps: float, a: float,
+                  alpha: Optional[float] = None) -> 'PPTSDesign':
         """
         Design from the user's T (s) and eps (|z1| radius); alpha defaults to ln2/T.
 
@@ -108,21 +110,23 @@ class PPTSDesign:
         b = alpha * eps * eps / 2.0  # Theorem 1: Omega = {V <= b/alpha}, eps = sqrt(2b/alpha)
         return cls(float(T), float(eps), float(a), alpha, b)
 
-    def sigma(self, t0=0.0):
+    def sigma(self, t0: float = 0.0) -> Sigma:
         """Return the function sigma of this design started at t0 (s)."""
         return Sigma(self.T, self.alpha, t0)
 
-    def rho(self, t, iota_sigma=0.0, t0=0.0):
+    def rho(self, t: float, iota_sigma: float = 0.0, t0: float = 0.0) -> float:
         """Evaluate rho = a + |sigma'| * damped_reciprocal(sigma, iota_sigma) at t (1/s)."""
         return self.sigma(t0).rho(t, self.a, iota_sigma)
 
     @property
-    def bound(self):
+    def bound(self) -> float:
         """Return b / alpha, the level of V that Theorem 1 guarantees from t_T on."""
         return self.b / self.alpha
 
 
-def comparison_solution(design, V0, c=0.0, iota_sigma=0.0, t_end=None, dt=1e-5, t0=0.0):
+def comparison_solution(design: PPTSDesign, V0: float, c: float = 0.0, iota_sigma: float = 0.0,
+                        t_end: Optional[float] = None, dt: float = 1e-5,
+                        t0: float = 0.0) -> Tuple[np.ndarray, np.ndarray]:
     """
     Integrate the comparison system V' = -rho V + b/sigma + c (for tests and docs).
 
