@@ -22,6 +22,7 @@ __all__ = ['ExpDecay', 'BiasTransformation']
 
 Vector = np.ndarray                        # one value per joint
 Pair = Tuple[np.ndarray, np.ndarray]       # (lower, upper) or similar
+Quad = Tuple[float, float, float, float]   # a value and its first three derivatives
 
 
 @dataclass(frozen=True)
@@ -75,7 +76,7 @@ class ExpDecay:
         """Return d3f/dt3 (per s^3)."""
         return -self.rate ** 3 * self.amplitude * math.exp(-self.rate * t)
 
-    def all(self, t: float) -> Tuple[float, float, float, float]:  # noqa: A003 (the values of all orders at once)
+    def all(self, t: float) -> Quad:  # noqa: A003 (the values of all orders at once)
         """Return (f, f', f'', f''') at t, sharing one exponential."""
         e = self.amplitude * math.exp(-self.rate * t)
         r = self.rate
