@@ -6,10 +6,12 @@ rosbag2's ``SequentialReader::open`` does. Messages stay serialized (CDR bytes).
 """
 from dataclasses import dataclass
 import heapq
+import os
 from pathlib import Path
-from typing import Callable, Iterable, Iterator, Optional
+from typing import (Any, Callable, Dict, Iterable, Iterator, List, Literal, Optional, Tuple,
+                    Union)
 
-from ppts_teleop.core.bags.errors import (CorruptBag, CountMismatch, MissingMetadata,
+from ppts_teleop.core.bags.errors import (BagError, CorruptBag, CountMismatch, MissingMetadata,
                                           UnknownMessageType, UnsupportedBag)
 from ppts_teleop.core.bags.metadata import load_metadata
 from ppts_teleop.core.bags.msgtypes import (is_valid_type_name, jazzy_typestore,
@@ -41,7 +43,7 @@ class TopicInfo:
     name: str
     msgtype: str
     count: int
-    qos: tuple = ()
+    qos: Tuple[Any, ...] = ()
     serialization_format: str = 'cdr'
 
 
@@ -49,17 +51,22 @@ class TopicInfo:
 class ReadSummary:
     """What a full pass over a bag read: counts per topic, first and last timestamp (ns)."""
 
-    counts: dict
+    counts: Dict[str, int]
     first_ns: int
     last_ns: int
 
     @property
-    def total(self):
+    def total(self) -> int:
         """Return the number of messages read."""
         return sum(self.counts.values())
 
 
-def _is_ros1(path):
+def _serialization(connections: List[Any]) -> str:
+    """Return the serialization format of a topic's first connection ('cdr' without one)."""
+    return getattr(connections[0].ext, 'serialization_format', 'cdr') if connections else 'cdr'
+
+
+def _is_ros1(path: Path) -> bool:
     if path.suffix == '.bag':
         return True
     try:
@@ -81,23 +88,23 @@ class BagReader:
     naming the file and the problem.
     """
 
-    def __init__(self, path, is_known: Optional[Callable[[str], bool]] = None,
-                 skip_unknown=False):
+    def __init__(self, path: Union[str, 'os.PathLike[str]'],
+                 is_known: Optional[Callable[[str], bool]] = None, skip_unknown: bool = False):
         self.path = Path(path)
-        self._reader = None
-        self.topics = {}
-        self.skipped = {}
+        self._reader: Optional[Reader] = None
+        self.topics: Dict[str, TopicInfo] = {}
+        self.skipped: Dict[str, str] = {}
         self.storage = ''
-        self.files = []
+        self.files: List[str] = []
         self.start_ns = 0
         self.end_ns = 0
         self.metadata_count = 0
         self.compression = ('', '')
         self.ros_distro = ''
-        self.listed = []
+        self.listed: List[TopicInfo] = []
         self.summary: Optional[ReadSummary] = None
         self._skip_unknown = skip_unknown
-        self._skipped_counts = {}
+        self._skipped_counts: Dict[str, int] = {}
         self._open(is_known)
 
     def _open(self, is_known):
@@ -162,15 +169,14 @@ class BagReader:
         self.skipped[topic] = reason
         self._skipped_counts[topic] = count
 
-    def _describe(self, is_known):
-        reader = self._reader
+    def _describe(self, is_known: Optional[Callable[[str], bool]]) -> None:
+        reader = self._open_reader
         self.storage = 'mcap' if self._storage_files()[0].suffix == '.mcap' else 'sqlite3'
         self.files = [str(file) for file in self._storage_files()]
         self.compression = (reader.compression_format or '', reader.compression_mode or '')
         self.ros_distro = reader.ros_distro or ''
         self.listed = [TopicInfo(topic, normalize_type_name(info.msgtype or '?'), info.msgcount,
-                                 (), info.connections[0].ext.serialization_format
-                                 if info.connections else 'cdr')
+                                 (), _serialization(info.connections))
                        for topic, info in reader.topics.items()]
         store = None
         for topic, info in reader.topics.items():
@@ -201,19 +207,25 @@ class BagReader:
         self.start_ns = reader.start_time if reader.message_count else 0
         self.end_ns = reader.end_time - 1 if reader.message_count else 0
 
-    def _storage_files(self):
-        storage = self._reader.storage
+    @property
+    def _open_reader(self) -> Reader:
+        if self._reader is None:
+            raise BagError(f'{self.path}: the bag is closed')
+        return self._reader
+
+    def _storage_files(self) -> List[Path]:
+        storage: Any = self._open_reader.storage        # one file or a split (.storages)
         subs = getattr(storage, 'storages', None)
         if subs is None:
             return [Path(storage.path)]
         return [Path(sub.path) for sub in subs] or [self.path]
 
-    def _storages(self):
-        storage = self._reader.storage
+    def _storages(self) -> List[Any]:
+        storage = self._open_reader.storage
         return getattr(storage, 'storages', None) or [storage]
 
     @property
-    def duration_ns(self):
+    def duration_ns(self) -> int:
         """Time from the first to the last message (ns), from the metadata."""
         return max(0, self.end_ns - self.start_ns)
 
@@ -225,7 +237,7 @@ class BagReader:
         Split files are merged by timestamp (ties keep file order, then order within the file).
         """
         wanted = set(self.topics) if topics is None else set(topics) & set(self.topics)
-        compressed = self._reader.compression_mode == 'message'
+        compressed = self._open_reader.compression_mode == 'message'
         sources = []
         for storage in self._storages():
             conns = [conn for conn in storage.connections if conn.topic in wanted]
@@ -277,15 +289,15 @@ class BagReader:
         self.summary = ReadSummary(counts, first or 0, last or 0)
         return self.summary
 
-    def close(self):
+    def close(self) -> None:
         """Close the storage files."""
         reader, self._reader = self._reader, None
         if reader is not None and reader.is_open:
             reader.close()
 
-    def __enter__(self):
+    def __enter__(self) -> 'BagReader':
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: Any) -> Literal[False]:
         self.close()
         return False

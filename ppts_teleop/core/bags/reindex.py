@@ -9,6 +9,7 @@ sqlite3 file holds what was committed. Both then move next to the other splits.
 from pathlib import Path
 import re
 import shutil
+from typing import Any, Dict
 
 from ppts_teleop.core.bags.errors import CorruptBag, MissingMetadata
 from ppts_teleop.core.bags.metadata import (FileEntry, metadata_dict, METADATA_VERSION,
@@ -126,7 +127,8 @@ def reindex(folder, version=METADATA_VERSION):
     if len(kinds) > 1:
         raise CorruptBag(f'{folder}: storage files of several kinds {sorted(kinds)}')
     store = jazzy_typestore()
-    topics, entries = {}, []
+    topics: Dict[str, Dict[str, Any]] = {}
+    entries = []
     for file in files:
         found, entry = _describe(file, store)
         entries.append(entry)

@@ -7,9 +7,10 @@ default) and one storage file per split, ``<name>_<k>.mcap`` or ``<name>_<k>.db3
 bytes); nothing is decoded.
 """
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
 import shutil
-from typing import Optional, Sequence
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
 from ppts_teleop.core.bags.errors import BagError, UnknownMessageType
 from ppts_teleop.core.bags.metadata import (FileEntry, metadata_dict, METADATA_VERSION,
@@ -32,7 +33,7 @@ COMPRESSION_MODES = ('none', 'file', 'message')
 class _Topic:
     name: str
     msgtype: str
-    qos: tuple
+    qos: Tuple[Qos, ...]
     msgdef: str
     rihs01: str
     count: int = 0
@@ -42,7 +43,7 @@ class _Topic:
 class _Split:
     name: str
     writer: Writer
-    connections: dict = field(default_factory=dict)
+    connections: Dict[str, Any] = field(default_factory=dict)
     count: int = 0
     size: int = 0
     first_ns: Optional[int] = None
@@ -61,8 +62,9 @@ class BagWriter:
     bag is closed and valid even when the block raises.
     """
 
-    def __init__(self, path, storage='mcap', max_bag_size=0, max_bag_duration=0,
-                 typestore=None, compression_mode='none', version=METADATA_VERSION):
+    def __init__(self, path: Union[str, 'os.PathLike[str]'], storage: str = 'mcap',
+                 max_bag_size: int = 0, max_bag_duration: int = 0, typestore: Any = None,
+                 compression_mode: str = 'none', version: int = METADATA_VERSION):
         if storage not in STORAGES:
             raise ValueError(f'storage must be one of {sorted(STORAGES)}, got {storage!r}')
         if max_bag_size < 0 or max_bag_duration < 0:
@@ -81,18 +83,19 @@ class BagWriter:
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration = int(max_bag_duration)
         self.typestore = typestore if typestore is not None else jazzy_typestore()
-        self.topics = {}
-        self.files = []
+        self.topics: Dict[str, _Topic] = {}
+        self.files: List[FileEntry] = []
         self._split: Optional[_Split] = None
         self._closed = False
         self.path.mkdir(parents=True)
 
     @property
-    def counts(self):
+    def counts(self) -> Dict[str, int]:
         """Messages written per topic."""
         return {name: topic.count for name, topic in self.topics.items()}
 
-    def add_topic(self, topic, msgtype, qos: Sequence[Qos] = (), msgdef=None, rihs01=None):
+    def add_topic(self, topic: str, msgtype: str, qos: Sequence[Qos] = (),
+                  msgdef: Optional[str] = None, rihs01: Optional[str] = None) -> None:
         """Declare ``topic`` of ``msgtype`` with its offered QoS profiles (rosbags ``Qos``)."""
         if self._closed:
             raise BagError(f'{self.path}: the bag is closed')
@@ -114,12 +117,12 @@ class BagWriter:
         if self._split is not None:
             self._connect(self._split, self.topics[topic])
 
-    def _connect(self, split, topic):
+    def _connect(self, split: _Split, topic: _Topic) -> None:
         split.connections[topic.name] = split.writer.add_connection(
             topic.name, topic.msgtype, msgdef=topic.msgdef, rihs01=topic.rihs01,
             offered_qos_profiles=topic.qos)
 
-    def _open_split(self):
+    def _open_split(self) -> _Split:
         name = f'{self.path.name}_{len(self.files)}'
         writer = Writer(self.path / name, version=9 if self.version >= 9 else 8,
                         storage_plugin=_PLUGINS[self.storage])
@@ -131,6 +134,7 @@ class BagWriter:
         for topic in self.topics.values():
             self._connect(split, topic)
         self._split = split
+        return split
 
     def _close_split(self):
         split, self._split = self._split, None
@@ -145,7 +149,7 @@ class BagWriter:
         first = split.first_ns or 0
         self.files.append(FileEntry(target.name, first, split.last_ns or first, split.count))
 
-    def write(self, topic, timestamp, data):
+    def write(self, topic: str, timestamp: int, data: bytes) -> None:
         """Append the serialized message ``data`` of ``topic`` received at ``timestamp`` (ns)."""
         if self._closed:
             raise BagError(f'{self.path}: the bag is closed')
@@ -155,13 +159,12 @@ class BagWriter:
         split = self._split
         if split is not None and split.count and (
                 (self.max_bag_size and split.size + len(data) > self.max_bag_size)
-                or (self.max_bag_duration
+                or (self.max_bag_duration and split.first_ns is not None
                     and timestamp - split.first_ns >= self.max_bag_duration)):
             self._close_split()
             split = None
         if split is None:
-            self._open_split()
-            split = self._split
+            split = self._open_split()
         try:
             split.writer.write(split.connections[topic], timestamp, data)
         except WriterError as exc:
@@ -173,7 +176,7 @@ class BagWriter:
         split.last_ns = timestamp
         self.topics[topic].count += 1
 
-    def flush(self):
+    def flush(self) -> None:
         """
         Put what was written so far on disk, readable after a kill (see ``reindex``).
 
@@ -182,7 +185,7 @@ class BagWriter:
         split = self._split
         if split is None or self._closed:
             return
-        storage = split.writer.storage
+        storage: Any = split.writer.storage           # the MCAP or sqlite3 back end
         if self.storage == 'mcap':
             if storage.chunk.bio.tell():
                 storage.close_chunk()
@@ -190,7 +193,7 @@ class BagWriter:
         else:
             storage.conn.commit()
 
-    def close(self):
+    def close(self) -> Dict[str, int]:
         """Close the storage file and write ``metadata.yaml``; return the counts per topic."""
         if self._closed:
             return self.counts
@@ -205,9 +208,9 @@ class BagWriter:
                                                 fmt, self.compression_mode))
         return self.counts
 
-    def __enter__(self):
+    def __enter__(self) -> 'BagWriter':
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: Any) -> Literal[False]:
         self.close()
         return False
