@@ -18,11 +18,12 @@ import numpy.typing as npt
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.numerics import kernel, use_compiled
 
-__all__ = ['ExpDecay', 'BiasTransformation']
+__all__ = ['ExpDecay', 'BiasTransformation', 'decay_triple', 'decay_triples']
 
 Vector = np.ndarray                        # one value per joint
 Pair = Tuple[np.ndarray, np.ndarray]       # (lower, upper) or similar
 Quad = Tuple[float, float, float, float]   # a value and its first three derivatives
+Triple = Tuple[float, float, float]        # (amplitude, rate, floor) of an ExpDecay
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,27 @@ class ExpDecay:
         e = self.amplitude * math.exp(-self.rate * t)
         r = self.rate
         return e + self.floor, -r * e, r * r * e, -r * r * r * e
+
+
+def decay_triple(spec: Any, name: str) -> Triple:
+    """Return (amplitude, rate, floor) of an ExpDecay spec (see ExpDecay.from_any), checked."""
+    try:
+        decay = ExpDecay.from_any(spec)
+    except ConfigError as exc:
+        raise ConfigError(f'{name}: {exc}') from None
+    return decay.amplitude, decay.rate, decay.floor
+
+
+def decay_triples(spec: Any, name: str, copies: int = 1) -> Tuple[Triple, ...]:
+    """
+    Return the per-joint triples of ``spec``: one ExpDecay spec, or a sequence of them.
+
+    One spec (an ExpDecay, a dict or three numbers) stands for ``copies`` joints.
+    """
+    if isinstance(spec, (dict, ExpDecay)) or (
+            len(spec) == 3 and not any(hasattr(x, '__len__') for x in spec)):
+        spec = [spec] * copies
+    return tuple(decay_triple(s, name) for s in spec)
 
 
 class _Combo:

@@ -49,7 +49,8 @@ from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple, Unio
 import numpy as np
 import numpy.typing as npt
 
-from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
+from ppts_teleop.core.constraints import (BiasTransformation, decay_triple, decay_triples,
+                                          ExpDecay)
 from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.reference import Reference
@@ -79,10 +80,6 @@ def _decay(spec: Any, name: str) -> ExpDecay:
         return ExpDecay.from_any(spec)
     except ConfigError as exc:
         raise ConfigError(f'{name}: {exc}') from None
-
-
-def _triple(decay: ExpDecay) -> Tuple[float, float, float]:
-    return (decay.amplitude, decay.rate, decay.floor)
 
 
 @dataclass(frozen=True)
@@ -144,13 +141,9 @@ class PaperConfig:
         if unknown:
             raise ConfigError(f'unknown paper-mode parameters: {", ".join(unknown)}')
         if 'kc' in d:
-            d['kc'] = _triple(_decay(d['kc'], 'kc'))
-        if 'delta_kc' in d:
-            dk = d['delta_kc']
-            if isinstance(dk, (dict, ExpDecay)) or (
-                    len(dk) == 3 and not any(hasattr(x, '__len__') for x in dk)):
-                dk = [dk, dk]                          # one triple: the same on both joints
-            d['delta_kc'] = tuple(_triple(_decay(s, 'delta_kc')) for s in dk)
+            d['kc'] = decay_triple(d['kc'], 'kc')
+        if 'delta_kc' in d:                            # one triple: the same on both joints
+            d['delta_kc'] = decay_triples(d['delta_kc'], 'delta_kc', copies=2)
         for key, value in list(d.items()):
             if key not in ('kc', 'delta_kc', 'varpi_includes_x2') and isinstance(value, int):
                 d[key] = float(value)

@@ -12,13 +12,12 @@ from typing import Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
-from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
+from ppts_teleop.core.constraints import (BiasTransformation, decay_triple, decay_triples,
+                                          ExpDecay, Triple)
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.sigma import PPTSDesign
 
 __all__ = ['PracticalConfig']
-
-Triple = Tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -116,12 +115,9 @@ class PracticalConfig:
         if unknown:
             raise ConfigError(f'unknown PracticalConfig fields: {unknown}')
         if 'kc' in d:
-            d['kc'] = tuple(_triple(d['kc'], 'kc'))
+            d['kc'] = decay_triple(d['kc'], 'kc')
         if 'delta_kc' in d:
-            dk = d['delta_kc']
-            if isinstance(dk, dict) or (len(dk) == 3 and not hasattr(dk[0], '__len__')):
-                dk = [dk]
-            d['delta_kc'] = tuple(tuple(_triple(x, 'delta_kc')) for x in dk)
+            d['delta_kc'] = decay_triples(d['delta_kc'], 'delta_kc')
         if d.get('torque_limit') is not None:
             tl = d['torque_limit']
             d['torque_limit'] = tuple(float(x) for x in np.atleast_1d(tl))
@@ -189,16 +185,3 @@ class PracticalConfig:
     def with_(self, **changes: Any) -> 'PracticalConfig':
         """Copy with some fields changed (validated again)."""
         return replace(self, **changes)
-
-
-def _triple(x: Any, name: str) -> Triple:
-    if isinstance(x, dict):
-        try:
-            return float(x['amplitude']), float(x['rate']), float(x['floor'])
-        except KeyError as exc:
-            raise ConfigError(f'{name} needs amplitude, rate, floor; no {exc}') from None
-    try:
-        a, r, f = x
-        return float(a), float(r), float(f)
-    except (TypeError, ValueError):
-        raise ConfigError(f'{name} must be [amplitude, rate, floor], got {x!r}') from None
