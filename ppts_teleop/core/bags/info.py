@@ -1,8 +1,10 @@
 """``ros2 bag info`` for a bag: the same fields and layout as rosbag2 Jazzy prints them."""
+import os
 from pathlib import Path
 import time
+from typing import Sequence, Union
 
-from ppts_teleop.core.bags.reader import BagReader
+from ppts_teleop.core.bags.reader import BagReader, TopicInfo
 
 __all__ = ['format_info', 'bag_info', 'format_size', 'format_stamp']
 
@@ -10,7 +12,7 @@ _INDENT = ' ' * 19
 _SERVICE_SUFFIX = '/_service_event'
 
 
-def format_size(size):
+def format_size(size: float) -> str:
     """File size as rosbag2 prints it: ``512 B``, ``23.4 KiB``, ``1.0 MiB``."""
     units = ['B', 'KiB', 'MiB', 'GiB', 'TiB']
     value, index = float(size), 0
@@ -25,7 +27,7 @@ def _seconds(ns):
     return f'{sec}.{frac:09d}'
 
 
-def format_stamp(ns):
+def format_stamp(ns: int) -> str:
     """Format a time point: local date, time with ns, and seconds since epoch in parentheses."""
     sec, frac = divmod(int(ns), 1_000_000_000)
     local = time.localtime(sec)
@@ -37,7 +39,8 @@ def _is_service_event(topic):
     return topic.name.endswith(_SERVICE_SUFFIX) and topic.msgtype.endswith('_Event')
 
 
-def format_info(files, size, storage, ros_distro, start_ns, duration_ns, topics):
+def format_info(files: Sequence[str], size: int, storage: str, ros_distro: str, start_ns: int,
+                duration_ns: int, topics: Sequence[TopicInfo]) -> str:
     """Build the text of ``ros2 bag info``; ``topics``: TopicInfo (name, type, count, format)."""
     services = [t for t in topics if _is_service_event(t)]
     plain = [t for t in topics if not _is_service_event(t)]
@@ -63,7 +66,7 @@ def format_info(files, size, storage, ros_distro, start_ns, duration_ns, topics)
     return '\n'.join(lines) + '\n'
 
 
-def bag_info(path):
+def bag_info(path: Union[str, 'os.PathLike[str]']) -> str:
     """``ros2 bag info`` of the bag at ``path`` (folder or single storage file)."""
     path = Path(path)
     with BagReader(path, is_known=lambda msgtype: True, skip_unknown=True) as reader:

@@ -10,7 +10,9 @@ from 4 ``offered_qos_profiles`` (a string before 9, a sequence from 9, see
 """
 from dataclasses import dataclass
 from io import StringIO
+import os
 from pathlib import Path
+from typing import Any, Dict, Optional, Sequence, Union
 
 from ppts_teleop.core.bags.qos import encode_qos, qos_from_yaml
 
@@ -47,8 +49,10 @@ class FileEntry:
     count: int
 
 
-def metadata_dict(storage, topics, files, version=METADATA_VERSION, compression_format='',
-                  compression_mode='', custom_data=None, ros_distro='jazzy'):
+def metadata_dict(storage: str, topics: Sequence[TopicEntry], files: Sequence[FileEntry],
+                  version: int = METADATA_VERSION, compression_format: str = '',
+                  compression_mode: str = '', custom_data: Optional[Dict[str, Any]] = None,
+                  ros_distro: str = 'jazzy') -> Dict[str, Any]:
     """
     Build the ``rosbag2_bagfile_information`` mapping of metadata ``version`` (4 to 9).
 
@@ -91,7 +95,7 @@ def metadata_dict(storage, topics, files, version=METADATA_VERSION, compression_
     return info
 
 
-def write_metadata(folder, info):
+def write_metadata(folder: Union[str, 'os.PathLike[str]'], info: Dict[str, Any]) -> None:
     """Write ``info`` as ``folder/metadata.yaml`` (atomically: a temporary file, then rename)."""
     yaml = YAML(typ='safe')
     yaml.default_flow_style = False
@@ -103,13 +107,14 @@ def write_metadata(folder, info):
     tmp.replace(folder / 'metadata.yaml')
 
 
-def load_metadata(folder):
+def load_metadata(folder: Union[str, 'os.PathLike[str]']) -> Dict[str, Any]:
     """Load the ``rosbag2_bagfile_information`` mapping of ``folder/metadata.yaml``."""
     return YAML(typ='safe').load((Path(folder) / 'metadata.yaml').read_text())[
         'rosbag2_bagfile_information']
 
 
-def upgrade_metadata(folder, version=METADATA_VERSION):
+def upgrade_metadata(folder: Union[str, 'os.PathLike[str]'],
+                     version: int = METADATA_VERSION) -> Dict[str, Any]:
     """
     Rewrite ``folder/metadata.yaml`` in ``version`` without touching the storage files.
 

@@ -1,8 +1,10 @@
 """Message type names and definitions: the Jazzy typestore, ``.msg`` files, legacy names."""
 from pathlib import Path
 import re
+from typing import Any, Iterable, Optional
 
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from rosbags.typesys.store import Typestore
 
 __all__ = ['jazzy_typestore', 'is_valid_type_name', 'normalize_type_name', 'register_msg_type']
 
@@ -10,12 +12,12 @@ _TYPE_NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*/(msg|srv|action)/[A-Za-z][A-Za-
 _LEGACY_NAME = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/([A-Za-z][A-Za-z0-9_]*)$')
 
 
-def is_valid_type_name(msgtype):
+def is_valid_type_name(msgtype: Optional[str]) -> bool:
     """Tell whether ``msgtype`` is a ROS 2 interface name such as ``std_msgs/msg/String``."""
     return bool(_TYPE_NAME.match(msgtype or ''))
 
 
-def normalize_type_name(msgtype):
+def normalize_type_name(msgtype: str) -> str:
     """
     Return the ROS 2 name of ``msgtype``: legacy ``pkg/Type`` becomes ``pkg/msg/Type``.
 
@@ -26,7 +28,7 @@ def normalize_type_name(msgtype):
     return f'{match[1]}/msg/{match[2]}' if match else msgtype
 
 
-def jazzy_typestore():
+def jazzy_typestore() -> Typestore:
     """Return a rosbags typestore with the ROS 2 Jazzy standard message types."""
     return get_typestore(Stores.ROS2_JAZZY)
 
@@ -47,7 +49,7 @@ def _referenced_types(fielddef):
     return found
 
 
-def register_msg_type(typestore, msgtype, share_dirs):
+def register_msg_type(typestore: Typestore, msgtype: str, share_dirs: Iterable[Any]) -> bool:
     """
     Make ``msgtype`` known to ``typestore`` from ``<share>/<pkg>/msg/<Name>.msg`` files.
 

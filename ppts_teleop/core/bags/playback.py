@@ -6,6 +6,7 @@ change, with pause / resume and "play next" (the jump of rosbag2's keyboard cont
 re-anchored at every change so that bag time stays continuous.
 """
 import re
+from typing import Iterable, List, Optional
 
 __all__ = ['PlaybackClock', 'select_topics', 'playback_end_ns', 'progress_line',
            'RATE_STEP', 'MIN_RATE']
@@ -23,7 +24,7 @@ class PlaybackClock:
     ``wall`` is a monotonic time (s); bag times are ns.
     """
 
-    def __init__(self, start_ns, wall, rate=1.0, paused=False):
+    def __init__(self, start_ns: int, wall: float, rate: float = 1.0, paused: bool = False):
         if not rate > 0.0:
             raise ValueError(f'rate must be > 0, got {rate}')
         self.rate = float(rate)
@@ -31,22 +32,22 @@ class PlaybackClock:
         self._bag_a = int(start_ns)
         self._wall_a = float(wall)
 
-    def now(self, wall):
+    def now(self, wall: float) -> int:
         """Bag time (ns) at monotonic time ``wall`` (s)."""
         if self.paused:
             return self._bag_a
         return self._bag_a + int((wall - self._wall_a) * self.rate * 1e9)
 
-    def wall_time(self, bag_ns):
+    def wall_time(self, bag_ns: int) -> float:
         """Monotonic time (s) at which ``bag_ns`` is due; +inf while paused."""
         if self.paused:
             return float('inf')
         return self._wall_a + (bag_ns - self._bag_a) / 1e9 / self.rate
 
-    def _anchor(self, wall):
+    def _anchor(self, wall: float) -> None:
         self._bag_a, self._wall_a = self.now(wall), float(wall)
 
-    def set_rate(self, rate, wall):
+    def set_rate(self, rate: float, wall: float) -> bool:
         """Change the rate from ``wall`` on (bag time stays continuous); False if invalid."""
         if not rate > 0.0:
             return False
@@ -54,25 +55,26 @@ class PlaybackClock:
         self.rate = float(rate)
         return True
 
-    def pause(self, wall):
+    def pause(self, wall: float) -> None:
         """Freeze bag time at ``wall``."""
         if not self.paused:
             self._anchor(wall)
             self.paused = True
 
-    def resume(self, wall):
+    def resume(self, wall: float) -> None:
         """Let bag time run again from where it was frozen."""
         if self.paused:
             self._wall_a = float(wall)
             self.paused = False
 
-    def jump(self, bag_ns, wall):
+    def jump(self, bag_ns: int, wall: float) -> None:
         """Set bag time to ``bag_ns`` at ``wall`` (after "play next" while paused)."""
         self._bag_a, self._wall_a = max(self.now(wall), int(bag_ns)), float(wall)
 
 
-def select_topics(topics, only=None, exclude=(), exclude_regex='', regex='',
-                  clock_published=False):
+def select_topics(topics: Iterable[str], only: Optional[Iterable[str]] = None,
+                  exclude: Iterable[str] = (), exclude_regex: str = '', regex: str = '',
+                  clock_published: bool = False) -> List[str]:
     """
     Topics of a bag to play, as ``ros2 bag play`` selects them (sorted).
 
@@ -95,7 +97,8 @@ def select_topics(topics, only=None, exclude=(), exclude_regex='', regex='',
     return sorted(chosen)
 
 
-def playback_end_ns(start_ns, duration_s=-1.0, until_ns=-1):
+def playback_end_ns(start_ns: int, duration_s: Optional[float] = -1.0,
+                    until_ns: Optional[int] = -1) -> Optional[int]:
     """
     Bag time (ns) where playback stops, or None: the later of both limits when given.
 
@@ -110,7 +113,7 @@ def playback_end_ns(start_ns, duration_s=-1.0, until_ns=-1):
     return max(ends) if ends else None
 
 
-def progress_line(bag_ns, start_ns, end_ns, rate, paused):
+def progress_line(bag_ns: int, start_ns: int, end_ns: int, rate: float, paused: bool) -> str:
     """One status line as rosbag2's player prints it on a terminal."""
     state = 'PAUSED' if paused else 'RUNNING'
     elapsed = max(0, bag_ns - start_ns) / 1e9

@@ -6,6 +6,7 @@ Metadata version 9 (Jazzy) holds a YAML sequence whose policies are names (``rel
 enum integers. Durations are ``{sec, nsec}``; "infinite" is ``(9223372036, 854775807)``.
 """
 from io import StringIO
+from typing import Any, Iterable, List, Tuple, Union
 
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
@@ -19,15 +20,17 @@ __all__ = ['INFINITE_TIME', 'make_qos', 'encode_qos', 'qos_to_yaml', 'qos_from_y
 INFINITE_TIME = QosTime(9223372036, 854775807)
 
 
-def make_qos(reliability='reliable', durability='volatile', depth=10, history='keep_last',
-             deadline=INFINITE_TIME, lifespan=INFINITE_TIME, liveliness='automatic',
-             lease=INFINITE_TIME, avoid_ros_namespace_conventions=False):
+def make_qos(reliability: str = 'reliable', durability: str = 'volatile', depth: int = 10,
+             history: str = 'keep_last', deadline: Tuple[int, int] = INFINITE_TIME,
+             lifespan: Tuple[int, int] = INFINITE_TIME, liveliness: str = 'automatic',
+             lease: Tuple[int, int] = INFINITE_TIME,
+             avoid_ros_namespace_conventions: bool = False) -> Qos:
     """
     Build a rosbags :class:`~rosbags.interfaces.Qos` from policy names (as rosbag2 spells them).
 
     Durations are ``QosTime(sec, nsec)``; the defaults are "infinite" as Jazzy reports them.
     """
-    def pick(enum, name):
+    def pick(enum: Any, name: str) -> Any:
         try:
             return enum[str(name).upper()]
         except KeyError:
@@ -41,7 +44,7 @@ def make_qos(reliability='reliable', durability='volatile', depth=10, history='k
                bool(avoid_ros_namespace_conventions))
 
 
-def encode_qos(profiles, version):
+def encode_qos(profiles: Iterable[Qos], version: int) -> Union[str, List[Any]]:
     """``offered_qos_profiles`` for metadata ``version``: a list (9) or a YAML string (4-8)."""
     profiles = list(profiles)
     if version >= 9:
@@ -49,7 +52,7 @@ def encode_qos(profiles, version):
     return dump_qos_v8(profiles)
 
 
-def qos_to_yaml(profiles, version=9):
+def qos_to_yaml(profiles: Iterable[Qos], version: int = 9) -> str:
     """Dump the profiles as one YAML string (as MCAP channels and sqlite3 rows hold them)."""
     items = encode_qos(profiles, version)
     if isinstance(items, str):
@@ -63,7 +66,7 @@ def qos_to_yaml(profiles, version=9):
     return stream.getvalue().strip()
 
 
-def qos_from_yaml(text):
+def qos_from_yaml(text: Union[str, List[Any]]) -> Tuple[Qos, ...]:
     """Parse ``offered_qos_profiles`` (a YAML string or list, any metadata version) into Qos."""
     try:
         return tuple(parse_qos(text))

@@ -6,7 +6,9 @@ record before the cut is still valid (MCAP spec: records are length-prefixed). :
 walks them, into chunks too, and returns schemas, channels and messages; a cut record ends it.
 """
 from dataclasses import dataclass, field
+import os
 import struct
+from typing import Union
 
 __all__ = ['McapScan', 'scan_mcap']
 
@@ -94,7 +96,7 @@ def _decompress(compression, data, raw_size):
     raise ValueError(f'unsupported MCAP chunk compression {compression!r}')
 
 
-def scan_mcap(path):
+def scan_mcap(path: Union[str, 'os.PathLike[str]']) -> 'McapScan':
     """Scan the MCAP file at ``path`` record by record; ``complete`` is False if it was cut."""
     data = memoryview(open(path, 'rb').read())
     if bytes(data[:8]) != _MAGIC:

@@ -6,10 +6,11 @@ split is still in the writer's working folder ``<bag>/<name>_<k>/``. A cut MCAP 
 rewritten from every complete record it holds (:mod:`~ppts_teleop.core.bags.recover`); an
 sqlite3 file holds what was committed. Both then move next to the other splits.
 """
+import os
 from pathlib import Path
 import re
 import shutil
-from typing import Any, Dict
+from typing import Any, Dict, List, Union
 
 from ppts_teleop.core.bags.errors import CorruptBag, MissingMetadata
 from ppts_teleop.core.bags.metadata import (FileEntry, metadata_dict, METADATA_VERSION,
@@ -68,7 +69,7 @@ def _rewrite_mcap(cut, target):
     return len(scan.messages)
 
 
-def recover_splits(folder):
+def recover_splits(folder: Union[str, 'os.PathLike[str]']) -> List[str]:
     """Move splits left open in ``<folder>/<name>_<k>/`` next to the others; return their names."""
     folder = Path(folder)
     moved = []
@@ -113,7 +114,8 @@ def _describe(file, store):
     return topics, FileEntry(file.name, first, last, count)
 
 
-def reindex(folder, version=METADATA_VERSION):
+def reindex(folder: Union[str, 'os.PathLike[str]'],
+            version: int = METADATA_VERSION) -> Dict[str, Any]:
     """Write ``folder/metadata.yaml`` from the storage files found there; return the mapping."""
     folder = Path(folder)
     if not folder.is_dir():
