@@ -1,8 +1,49 @@
 """
 Parameters of the practical PPTS controller: :class:`PracticalConfig` and its dict/YAML reading.
 
-The meaning of each departure flag is in :mod:`ppts_teleop.core.controller_practical`; the
-installed ``config/controller_practical.yaml`` documents the defaults.
+The installed ``config/controller_practical.yaml`` documents the defaults. The law is
+:mod:`ppts_teleop.core.controller_practical`.
+
+Departures (each a config flag, each switched off alone in test/core/test_controller_practical.py;
+docs/practical_controller.md tabulates what breaks):
+
+1. ``known_input_gain`` - Step 1 uses the known input gain A1 = I of a robot and delivers the
+   feedforward directly: upsilon1 = x1d' - delta_kc' - g(z1, t) z1 with g the eq. (20) gains,
+   instead of the norm-matching form (19) with an adaptive a1 (backstepping with a known
+   virtual-input gain; Krstic, Kanellakopoulos & Kokotovic 1995, "Nonlinear and Adaptive
+   Control Design", ch. 2).  Off: eq. (19) with the adaptive a1 hat of eq. (21).
+2. ``model_based`` - Step 2 by certainty equivalence on the nominal model M, C, G (pinocchio):
+   tau = M (varpi_2 - xi1 z1 - k2 z2) + C x2 + G + f_hat (computed torque inside
+   backstepping; Slotine & Li 1991, "Applied Nonlinear Control", sec. 9.3).  Off: the
+   model-free norm-matching form of eqs. (36)-(38).
+3. ``gain_budget`` - the damping thresholds iota1, iota2 of Remark 5 chosen each sample so that
+   the linear-region loop gains equal budget1/dt and budget2/dt (x' = -g x under a zero-order
+   hold contracts only for g dt < 2; Franklin, Powell & Workman 1998, "Digital Control of
+   Dynamic Systems", ch. 4).  Off: the paper's fixed iota1 = iota2 = ``iota`` = 0.05.
+4. ``exact_derivative`` - varpi_2 = d upsilon1/dt along the measured x2 computed exactly:
+   analytic in the vector part, complex step on the scalar gain (Squire & Trapp 1998, SIAM
+   Review 40(1), "Using complex variables to estimate derivatives of real functions").
+   Off: backward difference of upsilon1 over one control period.
+5. ``velocity_shaping`` - the feedback part of upsilon1 limited smoothly to the time-optimal
+   braking curve sqrt(2 a_b |z1|) (a_b: the deceleration the torque limit leaves), so every
+   velocity asked for can be stopped within the torque limit (bang-bang braking curve of
+   time-optimal control; Kirk 1970, "Optimal Control Theory", sec. 5.3).  Off: unshaped.
+6. ``disturbance_estimate`` - an adaptive estimate f_hat of the lumped disturbance torque in
+   place of the bound estimates theta_hat psi: M^-1 f_hat' = -gamma_n z2 (gamma_n =
+   (adapt_ratio budget2/dt)^2, normalised by the inertia) with the paper's leakage
+   -rho f_hat (sigma-modification of eq. 38; Ioannou & Sun 1996, "Robust Adaptive Control",
+   sec. 8.5) by default, 'projection' on |f_hat_j| <= d_max (same reference), or 'off'.
+7. ``conditional_adaptation`` - f_hat adapts only while z2 is in the linear region
+   (|z2| <= 2 iota2) and tau does not saturate (anti-windup by conditional integration;
+   Astrom & Hagglund 1995, "PID Controllers", sec. 3.5).  Off: always adapts.
+8. ``delay_compensation`` - feedback ``feedback_delay_steps`` samples old (the DDS hop):
+   'predict' integrates the nominal model over the delay with the commands sent (predictor
+   feedback; Smith 1957; Krstic 2009, "Delay Compensation for Nonlinear, Adaptive, and PDE
+   Systems"); 'derate' divides the gain budget by (1 + delay); 'none'.
+
+Options that are not departures by default: ``direction_preserving`` (scale the acceleration
+demand into the torque limit instead of clipping per joint; Dahl & Nielsen 1990) - made no
+difference in the measurements.  The torque is always clipped to the limit (the actuator does).
 """
 
 from dataclasses import dataclass, fields, replace
