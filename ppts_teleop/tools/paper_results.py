@@ -19,6 +19,7 @@ import sys
 import time
 
 from ppts_teleop.core import planar_robot as pr
+from ppts_teleop.tools.interrupt import exit_zero_on_interrupt
 from ppts_teleop.tools.launcher import strip_ros_args
 from ppts_teleop.tools.paper_cases import (BETA, case_metrics, COMMAND_BYTES, DT_CONTROL,
                                            DT_PLANT, DYNAMIC_BUDGETS, DYNAMIC_TRIGGER,
@@ -133,6 +134,7 @@ def produce(out, quick=False, seed=0, plots=True, log=_say):
 
 def main(argv=None):
     """Entry point of ``ros2 run ppts_teleop paper_results``; exit status 0 on Ctrl-C."""
+    exit_zero_on_interrupt()
     try:
         args = parse_args(argv)
         produce(args.out, quick=args.quick, seed=args.seed, plots=not args.no_plots)
