@@ -16,3 +16,4 @@ master:
     scale: 1.0                    # device -> master motion scale
     master_offset: [0.0, 0.0, 0.0]   # m
     frame_id: master
+    hand_rate: [150.0, 250.0]     # Hz, expected per hand (diagnostics rate check)

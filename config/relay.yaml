@@ -4,7 +4,7 @@ relay:
     delay: 0.5                    # s
     input_topics: [master/command_pose, master/command_twist]
     output_topics: [delayed/command_pose, delayed/command_twist]
-    types: [geometry_msgs/msg/PoseStamped, geometry_msgs/msg/TwistStamped]   # or [auto]
+    types: [geometry_msgs/msg/PoseStamped, geometry_msgs/msg/TwistStamped]   # or [auto] (types from the graph)
     max_queue: 10000              # messages (100 s at 100 Hz x 2 topics)
     jitter: 0.0                   # s, uniform half-width, order kept
     loss: 0.0                     # probability
@@ -13,3 +13,4 @@ relay:
     reliable: true
     qos_depth: 100
     measure_stamp: true
+    input_rate: [50.0, 150.0]     # Hz, expected per input topic (diagnostics rate check)

@@ -12,3 +12,4 @@ scara_sim:
     disturbance_frequency: [8.0, 10.0]  # rad/s
     disturbance_noise_std: 0.0          # N m, held 1 ms, seeded
     disturbance_seed: 0
+    observation_decimation: 1         # composed layout only: publish every N-th joint state

@@ -8,41 +8,45 @@ sample), mapped device -> master frame as p = scale * p_device + master_offset (
 v_device (m/s). The ``master`` node wires it to topics and a timer; the deterministic replay
 drives it on bag time, so both run the same code. Times are seconds on one clock.
 """
+from typing import Optional, Sequence, Tuple
+
 import numpy as np
 
 from ppts_teleop.core.kalman_fusion import FusionConfig, HandFusion
+from ppts_teleop.core.params.master import MasterConfig
 
 __all__ = ['MasterLoop', 'fusion_config']
 
 
-def fusion_config(m):
-    """Build the FusionConfig from the master's parameter values ``m`` (dict)."""
+def fusion_config(m: MasterConfig) -> FusionConfig:
+    """Build the FusionConfig from the master's config ``m``."""
     return FusionConfig(
-        noise_left=m['noise_left'], noise_right=m['noise_right'], accel_psd=m['accel_psd'],
-        hand_timeout=m['hand_timeout'], reorder_window=m['reorder_window'],
-        offset_left=tuple(m['offset_left']), offset_right=tuple(m['offset_right']),
-        estimate_relative_offset=m['estimate_relative_offset'], bias_tau=m['bias_tau'])
+        noise_left=m.noise_left, noise_right=m.noise_right, accel_psd=m.accel_psd,
+        hand_timeout=m.hand_timeout, reorder_window=m.reorder_window,
+        offset_left=tuple(m.offset_left), offset_right=tuple(m.offset_right),
+        estimate_relative_offset=m.estimate_relative_offset, bias_tau=m.bias_tau)
 
 
 class MasterLoop:
-    """Fusion and command of the master for parameter values ``m`` (module docstring)."""
+    """Fusion and command of the master for a :class:`MasterConfig` (module docstring)."""
 
-    def __init__(self, m):
+    def __init__(self, m: MasterConfig):
         """Build the fusion and the command mapping from ``m``."""
+        self.config = m
         self.fusion = HandFusion(fusion_config(m))
-        self.period = 1.0 / m['rate']                 # s
-        self.horizon = float(m['prediction_horizon'])  # s
-        self.scale = float(m['scale'])
-        self.offset = np.array(m['master_offset'], dtype=float)  # m
-        self.active = ()          # the hands fused at the last tick
+        self.period = 1.0 / m.rate                    # s
+        self.horizon = float(m.prediction_horizon)    # s
+        self.scale = float(m.scale)
+        self.offset = np.array(m.master_offset, dtype=float)  # m
+        self.active: Tuple[str, ...] = ()          # the hands fused at the last tick
         self.commands = 0
         self.clock_resets = 0
 
-    def on_sample(self, side, stamp, position):
+    def on_sample(self, side: str, stamp: float, position: Sequence[float]) -> bool:
         """Fuse one ``side`` sample (position m) at its ``stamp`` (s); False when dropped."""
         return self.fusion.add(side, stamp, position)
 
-    def tick(self, now):
+    def tick(self, now: float) -> Optional[Tuple[float, np.ndarray, np.ndarray]]:
         """
         Return the command at ``now`` (s): (t_ref s, position m, velocity m/s), or None.
 

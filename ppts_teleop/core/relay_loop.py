@@ -8,44 +8,44 @@ loop), live link changes (delay, jitter, loss) and the wake-up time of the relea
 both run the same code. Times are seconds on one clock.
 """
 import dataclasses
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 from ppts_teleop.core.delay_line import DelayConfig, DelayLine
+from ppts_teleop.core.params.relay import LINK_FIELDS, RelayConfig
 
 __all__ = ['RelayLoop', 'delay_config', 'IDLE_PERIOD']
 
 IDLE_PERIOD = 1.0
 """Release timer period (s) while the line is empty."""
 
-LINK_FIELDS = ('delay', 'jitter', 'loss')
 
-
-def delay_config(r):
-    """Build the DelayConfig from the relay's parameter values ``r`` (dict)."""
-    return DelayConfig(delay=r['delay'], max_items=r['max_queue'], jitter=r['jitter'],
-                       loss=r['loss'], seed=r['seed'])
+def delay_config(r: RelayConfig) -> DelayConfig:
+    """Build the DelayConfig from the relay's config ``r``."""
+    return DelayConfig(delay=r.delay, max_items=r.max_queue, jitter=r.jitter, loss=r.loss,
+                       seed=r.seed)
 
 
 class RelayLoop:
-    """Delay line of the relay for parameter values ``r`` (module docstring)."""
+    """Delay line of the relay for a :class:`RelayConfig` (module docstring)."""
 
-    def __init__(self, r):
+    def __init__(self, r: RelayConfig):
         """Build the delay line from ``r``."""
         self.line = DelayLine(delay_config(r))
-        self.last_now = None
+        self.last_now: Optional[float] = None
         self.clock_resets = 0
 
     @property
-    def delay(self):
+    def delay(self) -> float:
         """Return the nominal link delay in seconds."""
         return self.line.config.delay
 
-    def push(self, now, item):
+    def push(self, now: float, item: Any) -> bool:
         """Queue ``item`` arrived at ``now`` (s); True when it became the next to release."""
         line = self.line
         was_empty = len(line) == 0
         return line.push(now, (now, item)) and was_empty
 
-    def pop_due(self, now):
+    def pop_due(self, now: float) -> List[Tuple[float, Any]]:
         """
         Return the (arrival s, item) pairs due at ``now`` (s), in order.
 
@@ -57,12 +57,12 @@ class RelayLoop:
         self.last_now = now
         return self.line.pop_due(now)
 
-    def wait(self, now, tick):
+    def wait(self, now: float, tick: float) -> float:
         """Seconds from ``now`` until the next release, at least ``tick`` (idle: IDLE_PERIOD)."""
         due = self.line.next_due()
         return IDLE_PERIOD if due is None else max(tick, due - now)
 
-    def set_link(self, changes):
+    def set_link(self, changes: Mapping[str, Any]) -> Dict[str, Any]:
         """Apply new delay, jitter and loss (dict) to the items that arrive from now on."""
         changes = {k: v for k, v in changes.items() if k in LINK_FIELDS}
         if changes:

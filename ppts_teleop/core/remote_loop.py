@@ -12,15 +12,15 @@ command and fresh feedback are both present; stale data do not restart it.
 """
 from collections import deque
 from dataclasses import dataclass
-import json
 import math
-from typing import Optional
+from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
+from ppts_teleop.core.params.remote import controller_dict, RemoteConfig
 from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
@@ -28,24 +28,11 @@ from ppts_teleop.core.scara import Scara, WorkspaceMap
 from ppts_teleop.core.trigger import make_trigger
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
 
-__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict']
+__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'RUNTIME']
 
-
-def controller_dict(p):
-    """Return the PracticalConfig fields for the remote's parameter values ``p`` (dict)."""
-    d = {
-        'T': p['T'], 'eps': p['eps'], 'a': p['a'],
-        'kc': list(p['kc']), 'delta_kc': [list(p['delta_kc'])] * 2,
-        'dt': 1.0 / p['control_rate'],
-        'feedback_delay_steps': 0 if p['feedback_prediction'] else p['feedback_delay_steps'],
-        'delay_compensation': p['delay_compensation'],
-        'budget1': p['budget1'], 'budget2': p['budget2'],
-        'initial_error_bound': p['initial_error_bound'],
-    }
-    if p['alpha'] > 0.0:
-        d['alpha'] = p['alpha']
-    d.update(json.loads(p['controller']))
-    return d
+RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspace.offset',
+           'feedback.command_delay', 'feedback.max_age', 'state_decimation')
+"""Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
 
 class RunStats:
@@ -124,30 +111,30 @@ class Tick:
 
 
 class RemoteLoop:
-    """The remote's pipeline and bookkeeping for parameter values ``p`` (module docstring)."""
+    """The remote's pipeline and bookkeeping for a :class:`RemoteConfig` (module docstring)."""
 
-    def __init__(self, p):
-        self.p = dict(p)
-        self.dt = 1.0 / p['control_rate']
-        self.feedback_max_age = float(p['feedback_max_age'])   # s
-        self.feedback_prediction = bool(p['feedback_prediction'])
-        self.model = RobotModel.from_urdf(urdf_path(p['urdf']))
-        self.scara = Scara(urdf_path(p['urdf']), margin=p['workspace_margin'], elbow=p['elbow'])
-        self.wmap = WorkspaceMap(scale=p['workspace_scale'], yaw=p['workspace_yaw'],
-                                 offset=tuple(p['workspace_offset']))
+    def __init__(self, config: RemoteConfig):
+        """Build the pipeline for the typed ``config`` (ppts_teleop/core/params/remote.py)."""
+        self.config = p = config
+        self.dt = p.dt
+        self.feedback_max_age = p.feedback.max_age   # s
+        self.feedback_prediction = p.feedback.prediction
+        self.model = RobotModel.from_urdf(urdf_path(p.urdf))
+        w = p.workspace
+        self.scara = Scara(urdf_path(p.urdf), margin=w.margin, elbow=w.elbow)
+        self.wmap = WorkspaceMap(scale=w.scale, yaw=w.yaw, offset=tuple(w.offset))
+        r = p.reference
         self.reference = ReferenceGenerator(ReferenceConfig(
-            dt=self.dt, omega=p['reference_omega'], v_max=p['reference_v_max'],
-            a_max=p['reference_a_max'], lead=p['reference_lead']), n=2)
-        self.watchdog = Watchdog(WatchdogConfig(p['command_timeout'], p['feedback_timeout']))
+            dt=self.dt, omega=r.omega, v_max=r.v_max, a_max=r.a_max, lead=r.lead), n=2)
+        self.watchdog = Watchdog(WatchdogConfig(p.watchdog.command_timeout,
+                                                p.watchdog.feedback_timeout))
         self.controller_config = PracticalConfig.from_dict(controller_dict(p))
         self.controller = PracticalController(self.controller_config, model=self.model)
-        lam, theta, eta_max = p.get('trigger_dynamic', (None, None, None))
-        self.trigger = make_trigger(p.get('trigger', 'static'), p['trigger_beta'],
-                                    p['trigger_gamma'], lam, theta, eta_max, n=2, dt=self.dt)
+        self.trigger = self._make_trigger(p)
         self.predictor = FeedbackPredictor(self.model, max_step=self.dt,
-                                           max_age=p['feedback_max_age'],
-                                           command_delay=p['command_delay'])
-        self.stats = RunStats(p['T'])
+                                           max_age=p.feedback.max_age,
+                                           command_delay=p.feedback.command_delay)
+        self.stats = RunStats(p.controller.T)
         self.t_start = None                    # PPTS t0 on this loop's time scale (s)
         self.x1 = None
         self.x2 = None
@@ -158,6 +145,41 @@ class RemoteLoop:
         self.last_tick = None
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
+
+    def _make_trigger(self, p: RemoteConfig) -> Any:
+        t = p.trigger
+        return make_trigger(t.kind, list(t.beta), list(t.gamma), t.dynamic.lam,
+                            t.dynamic.theta, t.dynamic.eta_max, n=2, dt=self.dt)
+
+    def reconfigure(self, config: RemoteConfig) -> List[str]:
+        """
+        Apply the runtime parameters (:data:`RUNTIME`) of ``config`` from the next period on.
+
+        The trigger is rebuilt when its parameters changed (its held command is kept, so the
+        plant sees no jump); the watchdog timeouts, the workspace map and the feedback ages are
+        replaced. Returns the sections changed. Structural fields are read-only (not applied).
+        """
+        old, self.config = self.config, config
+        changed = []
+        if config.trigger != old.trigger:
+            u = self.trigger.u.copy()
+            self.trigger = self._make_trigger(config)
+            self.trigger.u[:] = u
+            changed.append('trigger')
+        if config.watchdog != old.watchdog:
+            self.watchdog.config = WatchdogConfig(config.watchdog.command_timeout,
+                                                  config.watchdog.feedback_timeout)
+            changed.append('watchdog')
+        w = config.workspace
+        if w != old.workspace:
+            self.wmap = WorkspaceMap(scale=w.scale, yaw=w.yaw, offset=tuple(w.offset))
+            changed.append('workspace')
+        if config.feedback != old.feedback:
+            self.feedback_max_age = config.feedback.max_age
+            self.predictor.max_age = config.feedback.max_age
+            self.predictor.command_delay = config.feedback.command_delay
+            changed.append('feedback')
+        return changed
 
     def on_pose(self, now, stamp, position):
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
@@ -299,7 +321,7 @@ class RemoteLoop:
             'skipped_periods': s.skipped_periods,
             'commands_sent': s.commands_sent,
             'zero_commands': s.zero_commands,
-            'trigger': self.p.get('trigger', 'static'),
+            'trigger': self.config.trigger.kind,
             'trigger_counts': self.trigger_totals.tolist(),
             'trigger_min_inter_event': trig['min_inter_event'],
             'trigger_median_inter_event': trig['median_inter_event'],
@@ -309,8 +331,8 @@ class RemoteLoop:
             'e1_max_after_T': s.e1_max_after_T if after else None,
             'e2_max_after_T': s.e2_max_after_T if after else None,
             'samples_after_T': s.samples_after_T,
-            'eps_bound': self.p['eps'],
-            'T': self.p['T'],
+            'eps_bound': self.config.controller.eps,
+            'T': self.config.controller.T,
             'ik_clamps': s.ik_clamps,
             'nan_drops': s.nan_drops,
             'out_of_order_drops': s.out_of_order,

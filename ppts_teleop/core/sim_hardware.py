@@ -91,17 +91,17 @@ class SimHardware:
     @classmethod
     def from_params(cls, model, p, origin=None):
         """
-        Build from the ``scara_sim`` parameter values ``p`` (dict) for RobotModel ``model``.
+        Build from the ``scara_sim`` config ``p`` (a SimConfig) for RobotModel ``model``.
 
-        Uses integration_step, effort_limit, initial_position/velocity, max_catch_up (when
-        present) and the disturbance_* values.
+        ``p`` is a :class:`~ppts_teleop.core.params.scara_sim.SimConfig`. Uses integration_step, effort_limit, initial_position/velocity, max_catch_up and the
+        disturbance_* values.
         """
-        disturbance = SeededDisturbance(p['disturbance_amplitude'], p['disturbance_frequency'],
-                                        p['disturbance_noise_std'], p['disturbance_seed'])
-        plant = Plant(model, p['integration_step'], effort_limit=p['effort_limit'],
+        disturbance = SeededDisturbance(p.disturbance_amplitude, p.disturbance_frequency,
+                                        p.disturbance_noise_std, p.disturbance_seed)
+        plant = Plant(model, p.integration_step, effort_limit=p.effort_limit,
                       disturbance=disturbance if disturbance.active() else None)
-        plant.reset(p['initial_position'], p['initial_velocity'], 0.0)
-        return cls(plant, origin=origin, max_catch_up=p.get('max_catch_up', math.inf))
+        plant.reset(p.initial_position, p.initial_velocity, 0.0)
+        return cls(plant, origin=origin, max_catch_up=p.max_catch_up)
 
     @property
     def t(self):

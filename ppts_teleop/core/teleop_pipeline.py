@@ -20,6 +20,10 @@ import numpy as np
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.master_loop import MasterLoop
+from ppts_teleop.core.params.master import MasterConfig
+from ppts_teleop.core.params.relay import RelayConfig
+from ppts_teleop.core.params.remote import RemoteConfig
+from ppts_teleop.core.params.scara_sim import SimConfig
 from ppts_teleop.core.relay_loop import RelayLoop
 from ppts_teleop.core.remote_loop import RemoteLoop
 from ppts_teleop.core.sim_hardware import SimHardware
@@ -64,14 +68,15 @@ class ReplayResult:
 
 class TeleopPipeline:
     """
-    Master, relay, remote and plant parameter dicts (as the nodes' params files give them).
+    Master, relay, remote and plant typed configs (as the nodes' params files give them).
 
     The master, relay and remote run as :class:`MasterLoop`, :class:`RelayLoop` and
     :class:`RemoteLoop` (the nodes' own core), the plant as :class:`SimHardware` (disturbance
     included), all in the one :class:`ClosedLoop`.
     """
 
-    def __init__(self, master, relay, remote, sim, feedback_delay=1):
+    def __init__(self, master: MasterConfig, relay: RelayConfig, remote: RemoteConfig,
+                 sim: SimConfig, feedback_delay: int = 1):
         self.master = MasterLoop(master)
         self.relay = RelayLoop(relay)
         self.remote = RemoteLoop(remote)

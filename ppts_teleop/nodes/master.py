@@ -17,47 +17,17 @@ NaN/Inf, out-of-order and too-late samples are dropped and counted. ``/diagnosti
 """
 import functools
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
-from ppts_teleop.nodes.params import declare_params, finite_list, Param, positive
+from ppts_teleop.core.params.master import SCHEMA
+from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-
-
-PARAMS = [
-    Param('rate', 100.0, "command rate (Hz), the paper's control frequency", lo=0.0, hi=1000.0,
-          check=positive('rate'), read_only=True),
-    Param('hand_timeout', 0.25, 'a hand silent for longer is dropped (s)', lo=0.0, hi=10.0,
-          check=positive('hand_timeout'), read_only=True),
-    Param('noise_left', 0.0005, 'measurement noise std of the left hand (m)', lo=0.0, hi=0.1,
-          check=positive('noise_left'), read_only=True),
-    Param('noise_right', 0.0005, 'measurement noise std of the right hand (m)', lo=0.0, hi=0.1,
-          check=positive('noise_right'), read_only=True),
-    Param('accel_psd', 0.05, 'white-acceleration spectral density q of the model (m^2/s^3)',
-          lo=0.0, hi=1e4, check=positive('accel_psd'), read_only=True),
-    Param('reorder_window', 0.1, 'late samples up to this age are fused in order (s)', lo=0.0,
-          hi=1.0, read_only=True),
-    Param('offset_left', [0.0, 0.0, 0.0], 'static calibration offset of the left device (m)',
-          check=finite_list(3, 'offset_left'), read_only=True),
-    Param('offset_right', [0.0, 0.0, 0.0], 'static calibration offset of the right device (m)',
-          check=finite_list(3, 'offset_right'), read_only=True),
-    Param('estimate_relative_offset', True, 'learn the left-right offset online',
-          read_only=True),
-    Param('bias_tau', 2.0, 'time constant of the relative offset estimate (s)', lo=0.0,
-          hi=1000.0, check=positive('bias_tau'), read_only=True),
-    Param('prediction_horizon', 0.0, 'predict the fused state ahead of the newest sample (s)',
-          lo=0.0, hi=1.0, read_only=True),
-    Param('scale', 1.0, 'device-to-master motion scale', lo=0.0, hi=100.0,
-          check=positive('scale'), read_only=True),
-    Param('master_offset', [0.0, 0.0, 0.0], 'master-frame position of the device origin (m)',
-          check=finite_list(3, 'master_offset'), read_only=True),
-    Param('frame_id', 'master', 'frame of the commands', read_only=True),
-]
 
 
 class Master(Node):
@@ -65,13 +35,12 @@ class Master(Node):
 
     def __init__(self):
         super().__init__('master')
-        values = declare_params(self, PARAMS)
-        self.loop = MasterLoop(values)
+        config = declare_params(self, SCHEMA)
+        self.loop = MasterLoop(config)
         self.fusion = self.loop.fusion
-        self.frame_id = values['frame_id']
+        self.frame_id = config.frame_id
         self.pose_pub = self.create_publisher(PoseStamped, 'master/command_pose', 10)
         self.twist_pub = self.create_publisher(TwistStamped, 'master/command_twist', 10)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.subs = [self.create_subscription(PoseStamped, f'haptic/{side}/pose',
                                               functools.partial(self.on_sample, side),
                                               qos_profile_sensor_data)
@@ -86,11 +55,17 @@ class Master(Node):
         self._twist.header.frame_id = self.frame_id
         self._clock = self.get_clock()
         self.hand_dropouts = 0  # hand-timeout events (a hand silent > hand_timeout, dropped)
-        self.timer = self.create_timer(1.0 / values['rate'], self.on_tick)
-        self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
+        self.timer = self.create_timer(1.0 / config.rate, self.on_tick)
+        self.diagnostics = Updater(self, 1.0, hardware_id='master')
+        self.diagnostics.add('hand fusion', self.on_diagnostics)
+        counters = self.fusion.counters
+        for side in SIDES:       # accepted samples per hand, counted by the fusion
+            self.diagnostics.add_frequency(FrequencyStatus(
+                f'haptic/{side}/pose rate', *config.hand_rate,
+                count=functools.partial(lambda s: counters[s]['accepted'], side)))
         self.get_logger().info(
-            f'fusing haptic/left/pose and haptic/right/pose, commanding at {values["rate"]:g} Hz '
-            f'(hand timeout {values["hand_timeout"]} s)')
+            f'fusing haptic/left/pose and haptic/right/pose, commanding at {config.rate:g} Hz '
+            f'(hand timeout {config.hand_timeout} s)')
 
     @property
     def commands(self):
@@ -145,25 +120,21 @@ class Master(Node):
         self.commanding = bool(active)
         self.active = active
 
-    def on_diagnostics(self):
-        """Publish counts per hand, active hands and the command count on /diagnostics."""
+    def on_diagnostics(self, status):
+        """Report counts per hand, active hands and the command count."""
         if not self.active:
-            level, message = DiagnosticStatus.ERROR, 'both hands silent: not commanding'
+            status.summary(ERROR, 'both hands silent: not commanding')
         elif len(self.active) == 1:
-            level, message = DiagnosticStatus.WARN, f'one hand only: {self.active[0]}'
+            status.summary(WARN, f'one hand only: {self.active[0]}')
         else:
-            level, message = DiagnosticStatus.OK, 'both hands fused'
-        status = DiagnosticStatus(name=f'{self.get_name()}: hand fusion', level=level,
-                                  message=message, hardware_id='master')
+            status.summary(OK, 'both hands fused')
         stats = self.fusion.stats()
         stats['active_hands'] = ','.join(self.active) or 'none'
         stats['commands'] = self.commands
         stats['clock_resets'] = self.loop.clock_resets
         stats['hand_dropouts'] = self.hand_dropouts
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in stats.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(array)
+        for key, value in stats.items():
+            status.add(key, value)
 
 
 def main(args=None):
@@ -171,4 +142,4 @@ def main(args=None):
     exit_with(run_node(Master, args))
 
 
-__all__ = ['Master', 'PARAMS', 'main']
+__all__ = ['Master', 'SCHEMA', 'main']

@@ -1,126 +1,90 @@
-"""Declared, validated ROS parameters: descriptors with ranges, an on-set check with a reason."""
-from dataclasses import dataclass
-import math
-from typing import Any, Callable, Optional, Sequence
+"""
+ROS half of the parameter schemas (ppts_teleop/core/params/): declarations and on-set checks.
+
+:func:`declare_params` declares every parameter of a :class:`~ppts_teleop.core.params.schema.
+Schema` with its ParameterDescriptor (description, range, read-only), builds the typed config,
+refuses an invalid later set with the reason, and hands a valid one, as a new typed config, to
+``on_change`` (which applies it; a parameter that cannot take effect at runtime is read-only).
+"""
+from typing import Any, Callable, Dict, Optional
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.params.schema import Param, Schema
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
+__all__ = ['declare_params', 'descriptor']
 
-@dataclass(frozen=True)
-class Param:
+
+def descriptor(spec: Param) -> ParameterDescriptor:
+    """Build the ParameterDescriptor of ``spec`` (ranges are enforced by rclpy itself)."""
+    text = spec.description
+    if spec.choices is not None:
+        text += f' (one of {list(spec.choices)})'
+    desc = ParameterDescriptor(description=text, read_only=spec.read_only)
+    if spec.lo is not None or spec.hi is not None:
+        if isinstance(spec.default, bool):
+            pass
+        elif isinstance(spec.default, int):
+            desc.integer_range = [IntegerRange(
+                from_value=int(spec.lo if spec.lo is not None else -2**62),
+                to_value=int(spec.hi if spec.hi is not None else 2**62), step=1)]
+        elif isinstance(spec.default, float):
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(spec.lo if spec.lo is not None else -1e300),
+                to_value=float(spec.hi if spec.hi is not None else 1e300), step=0.0)]
+    return desc
+
+
+def _ros_value(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
+
+
+def declare_params(node, schema: Schema, on_change: Optional[Callable[[Any, set], None]] = None,
+                   extra_check: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None):
     """
-    One parameter: default, description, inclusive range or choices, and an extra check.
+    Declare ``schema`` on ``node`` and return its typed config; check and apply later sets.
 
-    ``check(value)`` returns an error message, or None when the value is fine.
+    ``extra_check(values)`` may refuse values the ROS side alone can judge (message types).
+    ``on_change(config, names)`` gets the new config after a valid set of ``names``. Raises
+    ConfigError at start for an invalid value.
     """
-
-    name: str
-    default: Any
-    description: str
-    lo: Optional[float] = None
-    hi: Optional[float] = None
-    choices: Optional[Sequence[Any]] = None
-    read_only: bool = False
-    check: Optional[Callable[[Any], Optional[str]]] = None
-
-    def descriptor(self):
-        """Build the ParameterDescriptor (ranges are enforced by rclpy itself)."""
-        text = self.description
-        if self.choices is not None:
-            text += f' (one of {list(self.choices)})'
-        desc = ParameterDescriptor(description=text, read_only=self.read_only)
-        if self.lo is not None or self.hi is not None:
-            if isinstance(self.default, bool):
-                pass
-            elif isinstance(self.default, int):
-                desc.integer_range = [IntegerRange(
-                    from_value=int(self.lo if self.lo is not None else -2**62),
-                    to_value=int(self.hi if self.hi is not None else 2**62), step=1)]
-            elif isinstance(self.default, float):
-                desc.floating_point_range = [FloatingPointRange(
-                    from_value=float(self.lo if self.lo is not None else -1e300),
-                    to_value=float(self.hi if self.hi is not None else 1e300), step=0.0)]
-        return desc
-
-    def problem(self, value):
-        """Return why ``value`` is refused, or None."""
-        if isinstance(value, float) and not math.isfinite(value):
-            return f'{self.name} must be finite, got {value}'
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            if self.lo is not None and value < self.lo:
-                return f'{self.name} must be >= {self.lo}, got {value}'
-            if self.hi is not None and value > self.hi:
-                return f'{self.name} must be <= {self.hi}, got {value}'
-        if self.choices is not None and value not in self.choices:
-            return f'{self.name} must be one of {list(self.choices)}, got {value!r}'
-        if self.check is not None:
-            return self.check(value)
-        return None
-
-
-def finite_list(n, what, positive=False):
-    """Return a ``check`` for a list of ``n`` finite numbers (all > 0 with ``positive``)."""
-    def check(value):
-        if len(value) != n:
-            return f'{what} needs {n} values, got {len(value)}'
-        if not all(math.isfinite(float(v)) for v in value):
-            return f'{what} must be finite, got {list(value)}'
-        if positive and any(float(v) <= 0.0 for v in value):
-            return f'{what} must be > 0, got {list(value)}'
-        return None
-    return check
-
-
-def positive(name):
-    """Return a ``check`` for a number > 0 (a descriptor range is inclusive)."""
-    def check(value):
-        return None if value > 0.0 else f'{name} must be > 0, got {value}'
-    return check
-
-
-def declare_params(node, specs, cross_check=None):
-    """
-    Declare ``specs`` on ``node``, validate them, and refuse invalid later sets with a reason.
-
-    ``cross_check(values: dict)`` may return a message for an invalid combination. Returns the
-    values as a dict. Raises ConfigError at start for an invalid value.
-    """
-    by_name = {spec.name: spec for spec in specs}
     try:
-        for spec in specs:
-            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        for spec in schema.params:
+            node.declare_parameter(spec.name, _ros_value(spec.default), descriptor(spec))
     except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
         raise ConfigError(str(exc)) from None
-    values = {name: node.get_parameter(name).value for name in by_name}
-    for name, spec in by_name.items():
-        reason = spec.problem(values[name])
-        if reason:
-            raise ConfigError(reason)
-    if cross_check is not None:
-        reason = cross_check(values)
-        if reason:
-            raise ConfigError(reason)
+    values = {spec.name: node.get_parameter(spec.name).value for spec in schema.params}
+    config = schema.build(values)
+    reason = extra_check(values) if extra_check is not None else None
+    if reason:
+        raise ConfigError(reason)
+    pending: Dict[str, Any] = {}
 
     def on_set(parameters):
         proposed = dict(values)
-        for param in parameters:
-            spec = by_name.get(param.name)
-            if spec is None:
-                continue
-            reason = spec.problem(param.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=reason)
-            proposed[param.name] = param.value
-        if cross_check is not None:
-            reason = cross_check(proposed)
-            if reason:
-                return SetParametersResult(successful=False, reason=reason)
-        values.update(proposed)
+        for p in parameters:
+            if p.name in schema.by_name:
+                proposed[p.name] = p.value
+        reason = schema.problem(proposed)
+        if reason is None and extra_check is not None:
+            reason = extra_check(proposed)
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
+        pending.clear()
+        pending.update(proposed)
         return SetParametersResult(successful=True)
 
+    def on_done(parameters):
+        names = {p.name for p in parameters if p.name in schema.by_name}
+        if not names:
+            return
+        values.update({name: pending[name] for name in names})
+        if on_change is not None:
+            on_change(schema.build(values), names)
+
     node.add_on_set_parameters_callback(on_set)
-    return values
+    node.add_post_set_parameters_callback(on_done)
+    return config

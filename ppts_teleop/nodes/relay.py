@@ -24,12 +24,13 @@ import importlib
 import math
 import struct
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.params.relay import LINK_FIELDS, SCHEMA
 from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
-from ppts_teleop.nodes.params import declare_params, Param
+from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
@@ -79,18 +80,9 @@ def import_type(name):
         raise ConfigError(f'unknown message type {name!r}') from None
 
 
-def _topics(what):
-    def check(value):
-        if not value or not all(isinstance(v, str) and v for v in value):
-            return f'{what} must be a non-empty list of topic names, got {list(value)}'
-        if len(set(value)) != len(value):
-            return f'{what} has duplicates: {list(value)}'
-        return None
-    return check
-
-
-def _types(value):
-    for name in value:
+def _types(values):
+    """Refuse a message type that cannot be imported (the schema checks the form only)."""
+    for name in values['types']:
         if name in ('auto', ''):
             continue
         try:
@@ -100,58 +92,21 @@ def _types(value):
     return None
 
 
-def _cross(values):
-    n_in, n_out = len(values['input_topics']), len(values['output_topics'])
-    if n_in != n_out:
-        return f'input_topics ({n_in}) and output_topics ({n_out}) must have equal lengths'
-    if set(values['input_topics']) & set(values['output_topics']):
-        return 'an output topic is also an input topic (the relay would feed itself)'
-    n_types = len(values['types'])
-    if n_types not in (1, n_in):
-        return f'types needs 1 (applies to all) or {n_in} entries, got {n_types}'
-    if n_types == 1 and n_in > 1 and values['types'][0] not in ('auto', ''):
-        return 'a single types entry must be auto when there are several topics'
-    return None
-
-
-PARAMS = [
-    Param('delay', 0.5, "added latency (s), the paper's 0.5 s", lo=0.0, hi=60.0),
-    Param('input_topics', ['master/command_pose', 'master/command_twist'],
-          'topics to delay', check=_topics('input_topics'), read_only=True),
-    Param('output_topics', ['delayed/command_pose', 'delayed/command_twist'],
-          'where the delayed messages go (same order)', check=_topics('output_topics'),
-          read_only=True),
-    Param('types', ['auto'], 'message type per topic (pkg/msg/Type) or auto (from the graph)',
-          check=_types, read_only=True),
-    Param('max_queue', 10000, 'messages held at most; overflow drops the oldest', lo=1,
-          hi=10_000_000, read_only=True),
-    Param('jitter', 0.0, 'uniform delay jitter half-width (s), order kept', lo=0.0, hi=10.0),
-    Param('loss', 0.0, 'probability that a message is lost', lo=0.0, hi=0.999),
-    Param('seed', 0, 'seeds jitter and loss', lo=0, hi=2**31 - 1, read_only=True),
-    Param('tick', 0.001, 'shortest release timer period (s)', lo=1e-4, hi=0.1, read_only=True),
-    Param('reliable', True, 'reliable QoS (false: best effort)', read_only=True),
-    Param('qos_depth', 100, 'history depth of subscriptions and publishers', lo=1, hi=10000,
-          read_only=True),
-    Param('measure_stamp', True, 'also measure release - header.stamp for stamped types',
-          read_only=True),
-]
-
-
 class Relay(Node):
     """Serialized pass-through delay line for several topics."""
 
     def __init__(self):
         super().__init__('relay')
-        values = declare_params(self, PARAMS, cross_check=_cross)
-        self.link = RelayLoop(values)
+        config = declare_params(self, SCHEMA, on_change=self.on_parameters, extra_check=_types)
+        self.link = RelayLoop(config)
         self.line = self.link.line
-        self.tick = values['tick']
-        self.measure_stamp = values['measure_stamp']
-        self.qos = QoSProfile(depth=values['qos_depth'],
-                              reliability=ReliabilityPolicy.RELIABLE if values['reliable']
+        self.tick = config.tick
+        self.measure_stamp = config.measure_stamp
+        self.qos = QoSProfile(depth=config.qos_depth,
+                              reliability=ReliabilityPolicy.RELIABLE if config.reliable
                               else ReliabilityPolicy.BEST_EFFORT)
-        inputs, outputs = values['input_topics'], values['output_topics']
-        types = list(values['types'])
+        inputs, outputs = list(config.input_topics), list(config.output_topics)
+        types = list(config.types)
         if len(types) == 1:
             types = types * len(inputs)
         self.inputs = [self.resolve_topic_name(t) for t in inputs]
@@ -166,7 +121,6 @@ class Relay(Node):
         self.stamp_delays = deque(maxlen=2000)
         self._delay_msg = Float64()            # reused: publish() serializes at once
         self.delay_pub = self.create_publisher(Float64, 'relay/achieved_delay', 100)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.release_timer = self.create_timer(IDLE_PERIOD, self.on_release)
         self.armed_at = None
         for i in range(len(inputs)):
@@ -175,11 +129,14 @@ class Relay(Node):
         self.discovery_timer = None
         if not all(self.subs):
             self.discovery_timer = self.create_timer(0.25, self.on_discover)
-        self.add_post_set_parameters_callback(self.on_parameters_set)
-        self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
+        self.diagnostics = Updater(self, 1.0, hardware_id='relay')
+        self.diagnostics.add('delay line', self.on_diagnostics)
+        for i, topic in enumerate(self.inputs):
+            self.diagnostics.add_frequency(FrequencyStatus(
+                f'{topic} rate', *config.input_rate, count=lambda i=i: self.received[i]))
         self.get_logger().info(
-            f'delaying {inputs} -> {outputs} by {values["delay"]} s '
-            f'(jitter {values["jitter"]} s, loss {values["loss"]})')
+            f'delaying {inputs} -> {outputs} by {config.delay} s '
+            f'(jitter {config.jitter} s, loss {config.loss})')
 
     # ----------------------------------------------------------------------------- wiring
     def _connect(self, i, type_name):
@@ -207,9 +164,10 @@ class Relay(Node):
         if all(self.subs):
             self.discovery_timer.cancel()
 
-    def on_parameters_set(self, parameters):
+    def on_parameters(self, config, names):
         """Apply new delay, jitter or loss to the messages that arrive from now on."""
-        changes = self.link.set_link({p.name: p.value for p in parameters})
+        changes = self.link.set_link({name: getattr(config, name) for name in LINK_FIELDS
+                                      if name in names})
         if changes:
             self.get_logger().info(f'link now {changes}')
 
@@ -264,19 +222,14 @@ class Relay(Node):
             out[f'released[{topic}]'] = self.released[i]
         return out
 
-    def on_diagnostics(self):
-        """Publish achieved-delay p50/p99, counts and drops on /diagnostics."""
+    def on_diagnostics(self, status):
+        """Report achieved-delay p50/p99, counts and drops."""
         waiting = [t for t, s in zip(self.inputs, self.subs) if s is None]
-        level = DiagnosticStatus.WARN if waiting or self.line.overflow else DiagnosticStatus.OK
-        message = (f'waiting for publishers of {waiting}' if waiting
-                   else f'delay {self.line.config.delay} s')
-        status = DiagnosticStatus(name=f'{self.get_name()}: delay line', level=level,
-                                  message=message, hardware_id='relay')
-        status.values = [KeyValue(key=k, value=f'{v:.6f}' if isinstance(v, float) else str(v))
-                         for k, v in self.stats().items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(array)
+        status.summary(WARN if waiting or self.line.overflow else OK,
+                       f'waiting for publishers of {waiting}' if waiting
+                       else f'delay {self.line.config.delay} s')
+        for key, value in self.stats().items():
+            status.add(key, f'{value:.6f}' if isinstance(value, float) else value)
 
 
 def main(args=None):
@@ -284,4 +237,4 @@ def main(args=None):
     exit_with(run_node(Relay, args))
 
 
-__all__ = ['Relay', 'PARAMS', 'import_type', 'main']
+__all__ = ['Relay', 'SCHEMA', 'import_type', 'main']

@@ -18,14 +18,15 @@ from collections import deque
 import json
 import math
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
+from ppts_teleop.core.params.remote import SCHEMA
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
-from ppts_teleop.nodes.params import declare_params, finite_list, Param
+from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
@@ -38,102 +39,6 @@ LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catch
 STATE_FIELDS = ('t,x1d0,x1d1,x10,x11,e10,e11,e20,e21,z10,z11,kc,lower0,lower1,upper0,upper1,'
                 'tau0,tau1,u0,u1,fired0,fired1')
 EVENT_FIELDS = 't,fired0,fired1,inter_event0,inter_event1'
-
-
-def _decay_check(what):
-    def check(value):
-        reason = finite_list(3, what)(value)
-        if reason:
-            return reason
-        if value[1] < 0.0 or value[2] <= 0.0 or value[0] < 0.0:
-            return f'{what} = [amplitude, rate, floor] needs amplitude >= 0, rate >= 0, floor > 0'
-        return None
-    return check
-
-
-PARAMS = [
-    Param('urdf', 'scara_2dof.urdf', 'robot model in ppts_teleop/urdf/', read_only=True),
-    Param('control_rate', 1000.0, 'control loop rate (Hz)', lo=50.0, hi=5000.0,
-          read_only=True),
-    Param('T', 1.0, 'prescribed settling time T (s), eq. 2', lo=1e-3, hi=100.0),
-    Param('alpha', 0.0, 'alpha of sigma (1/s), in (0, ln2/T]; 0 = ln2/T', lo=0.0, hi=1e3),
-    Param('a', 5.0, 'gain a of Theorem 1 (1/s), a > alpha', lo=1e-6, hi=1e3),
-    Param('eps', 0.01, 'prescribed convergence radius of |z1| after T (rad), eps = sqrt(2b/alpha)',
-          lo=1e-9, hi=10.0),
-    Param('kc', [4.0, 4.6, 1e-3], 'kc(t) = amplitude exp(-rate t) + floor (rad), Section IV.B',
-          check=_decay_check('kc')),
-    Param('delta_kc', [0.1, 4.6, 1e-3], 'delta_kc(t), same on both joints (rad), Section IV.B',
-          check=_decay_check('delta_kc')),
-    Param('trigger_beta', [0.2, 0.2], 'relative threshold beta_j of eq. 10',
-          check=finite_list(2, 'trigger_beta')),
-    Param('trigger_gamma', [0.2, 0.1], 'absolute threshold gamma_j of eq. 10 (N m)',
-          check=finite_list(2, 'trigger_gamma', positive=True)),
-    Param('trigger', 'static', 'event trigger: periodic (every period), static (eq. 10) or '
-          'dynamic (Girard 2015, docs/trigger.md)', choices=('periodic', 'static', 'dynamic')),
-    Param('trigger_dynamic', [50.0, 0.0011, 0.0005], 'dynamic trigger [lambda (1/s), theta (s), '
-          'eta_max (N m s)]: between events |tau - u| < beta|u| + gamma + eta_max/theta',
-          check=finite_list(3, 'trigger_dynamic', positive=True)),
-    Param('feedback_prediction', True, 'predict the joint state from its stamp to the control '
-          'time over the measured age with the commands sent (else the controller assumes '
-          'feedback_delay_steps)'),
-    Param('command_delay', 0.0005, 'assumed time from sending a command to the plant applying '
-          'it, used by the prediction (s)', lo=0.0, hi=0.1),
-    Param('feedback_delay_steps', 1, 'fixed feedback delay (samples) the controller compensates '
-          'when feedback_prediction is off', lo=0, hi=5),
-    Param('delay_compensation', 'predict', 'how the controller handles that fixed delay',
-          choices=('predict', 'derate', 'none')),
-    Param('budget1', 0.1, 'step-1 loop gain x dt in the linear region', lo=1e-3, hi=0.99),
-    Param('budget2', 0.3, 'step-2 loop gain x dt in the linear region', lo=1e-3, hi=1.49),
-    Param('initial_error_bound', 1.0, 'largest |z1(0)| the admissible-T check assumes (rad)',
-          lo=1e-6, hi=10.0),
-    Param('feedback_max_age', 0.004, 'skip a control period (hold the output) when the newest '
-          'joint state is older than this (s)', lo=1e-4, hi=1.0),
-    Param('controller', '{}', 'extra PracticalConfig fields as a JSON object'),
-    Param('workspace_scale', 1.0, 'master -> robot position scale', lo=1e-3, hi=100.0),
-    Param('workspace_yaw', 0.0, 'master -> robot rotation about z (rad)', lo=-math.pi,
-          hi=math.pi),
-    Param('workspace_offset', [0.25, 0.0], 'robot-base position of the master origin (m)',
-          check=finite_list(2, 'workspace_offset')),
-    Param('workspace_margin', 0.01, 'distance kept from the elbow singularities (m)', lo=0.0,
-          hi=0.1),
-    Param('elbow', 1, 'IK elbow branch (+1: q2 > 0, -1: q2 < 0)', choices=(1, -1)),
-    Param('reference_omega', 40.0, 'bandwidth of the reference filter (rad/s)', lo=1.0,
-          hi=400.0),
-    Param('reference_v_max', 2.0, 'reference velocity bound (rad/s)', lo=1e-3, hi=50.0),
-    Param('reference_a_max', 10.0, 'reference acceleration bound (rad/s^2)', lo=1e-3, hi=1e4),
-    Param('reference_lead', 0.01, 'playback margin over the minimum command delay (s)', lo=0.0,
-          hi=1.0),
-    Param('command_timeout', 0.25, 'no command pose for longer: hold the reference (s)',
-          lo=1e-3, hi=60.0),
-    Param('feedback_timeout', 0.05, 'no joint_states for longer: stop, send zero effort (s)',
-          lo=1e-3, hi=10.0),
-    Param('state_decimation', 10, 'publish controller_state every N control periods', lo=1,
-          hi=100000),
-]
-
-
-def _cross_check(values):
-    T = values['T']
-    alpha = values['alpha'] or math.log(2.0) / T
-    if T <= 0.0:
-        return f'T must be > 0, got {T}'
-    if not (0.0 < alpha <= math.log(2.0) / T * (1.0 + 1e-12)):
-        return f'alpha must be in (0, ln2/T] = (0, {math.log(2.0) / T:.6g}], got {alpha}'
-    if not values['a'] > alpha:
-        return f'Theorem 1 needs a > alpha, got a={values["a"]}, alpha={alpha}'
-    if values['reference_omega'] / values['control_rate'] > 0.5:
-        return 'reference_omega / control_rate must be <= 0.5'
-    if values['budget1'] >= values['budget2']:
-        return 'budget1 must be below budget2 (step 2 is the faster loop)'
-    if values['kc'][0] + values['kc'][2] <= values['delta_kc'][0] + values['delta_kc'][2]:
-        return 'kc(0) must exceed delta_kc(0) (otherwise e1 = 0 is outside the constraint)'
-    try:
-        extra = json.loads(values['controller'])
-    except ValueError as exc:
-        return f'controller must be a JSON object: {exc}'
-    if not isinstance(extra, dict):
-        return 'controller must be a JSON object'
-    return None
 
 
 def _strict_json(value):
@@ -152,8 +57,8 @@ class Remote(Node):
 
     def __init__(self, hardware=None):
         super().__init__('remote')
-        p = declare_params(self, PARAMS, cross_check=_cross_check)
-        self.p = p
+        p = declare_params(self, SCHEMA, on_change=self.on_parameters)
+        self.config = p
         self.loop = RemoteLoop(p)
         self.epoch = None  # node-clock seconds subtracted from every time (float precision)
         self.effort_pub = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
@@ -162,7 +67,6 @@ class Remote(Node):
         self.state_pub = self.create_publisher(Float64MultiArray, 'remote/controller_state', 100)
         self.event_pub = self.create_publisher(Float64MultiArray, 'remote/trigger_events', 100)
         self.summary_pub = self.create_publisher(String, 'remote/summary', 10)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pose_sub = self.create_subscription(PoseStamped, 'delayed/command_pose',
                                                  self.on_pose, 100)
         # Only the newest joint state matters: depth 1, best effort (no backlog to work off).
@@ -189,18 +93,35 @@ class Remote(Node):
         self._desired = JointState(name=list(JOINT_NAMES))
         self._names = None                    # joint_states name order seen last ...
         self._index = [0, 1]                  # ... and the indices of JOINT_NAMES in it
-        self.state_decimation = p['state_decimation']
+        self.state_decimation = p.state_decimation
+        self.poses_received = 0      # input counts, read by the diagnostics' rate checks
+        self.states_received = 0
         self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         self.timer = self.create_timer(self.loop.dt, self.on_control)
-        self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
+        self.diagnostics = Updater(self, 1.0, hardware_id='remote')
+        self.diagnostics.add('controller', self.on_diagnostics)
+        d = p.diagnostics
+        self.diagnostics.add_frequency(FrequencyStatus(
+            'delayed/command_pose rate', *d.command_rate, count=lambda: self.poses_received))
+        if hardware is None:
+            self.diagnostics.add_frequency(FrequencyStatus(
+                'joint_states rate', *d.feedback_rate, count=lambda: self.states_received))
+        c, t = p.controller, p.trigger
         self.get_logger().info(
-            f'remote: {p["control_rate"]:.0f} Hz, T={p["T"]} s, eps={p["eps"]} rad, '
-            f'kc={list(p["kc"])}, delta_kc={list(p["delta_kc"])}, '
-            f'trigger beta={list(p["trigger_beta"])} gamma={list(p["trigger_gamma"])} N m, '
-            + ('feedback predicted over its measured age' if p['feedback_prediction'] else
-               f'controller compensates {p["feedback_delay_steps"]} sample(s) of delay'))
+            f'remote: {p.control_rate:.0f} Hz, T={c.T} s, eps={c.eps} rad, '
+            f'kc={list(c.kc)}, delta_kc={list(c.delta_kc)}, '
+            f'trigger {t.kind} beta={list(t.beta)} gamma={list(t.gamma)} N m, '
+            + ('feedback predicted over its measured age' if p.feedback.prediction else
+               f'controller compensates {c.feedback_delay_steps} sample(s) of delay'))
+
+    def on_parameters(self, config, names):
+        """Apply a valid parameter set from the next control period (read-only ones refused)."""
+        changed = self.loop.reconfigure(config)
+        self.config = config
+        self.state_decimation = config.state_decimation
+        self.get_logger().info(f'parameters {sorted(names)} set: {changed or "no change"}')
 
     def _now(self):
         now = self._clock.now().nanoseconds * 1e-9
@@ -213,6 +134,7 @@ class Remote(Node):
 
     def on_pose(self, msg):
         """Map a command pose to joint angles and add it to the reference."""
+        self.poses_received += 1
         now = self._now()
         position = msg.pose.position
         result = self.loop.on_pose(now, self._seconds(msg.header.stamp),
@@ -228,6 +150,7 @@ class Remote(Node):
 
     def on_joint_state(self, msg):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
+        self.states_received += 1
         now = self._now()
         try:
             names = msg.name
@@ -285,10 +208,11 @@ class Remote(Node):
         if tick.started is not None:
             self.get_logger().info(
                 f'tracking started: PPTS t0 = now, |z1(0)| = {tick.started:.4f} rad')
-            if tick.started > self.p['initial_error_bound']:
+            bound = self.config.controller.initial_error_bound
+            if tick.started > bound:
                 self.get_logger().warn(
                     f'|z1(0)| = {tick.started:.4f} rad exceeds initial_error_bound = '
-                    f'{self.p["initial_error_bound"]} rad: T was checked for a smaller error')
+                    f'{bound} rad: T was checked for a smaller error')
         if tick.step is None:
             return tick
         if tick.publish:
@@ -336,20 +260,16 @@ class Remote(Node):
             summary['timer_period_p99'] = RunStats.percentile(self.tick_periods, 99)
         return summary
 
-    def on_diagnostics(self):
-        """Publish the summary on /diagnostics and as JSON on remote/summary."""
+    def on_diagnostics(self, status):
+        """Fill the controller status and publish the summary as JSON on remote/summary."""
         summary = self.summary()
         self.summary_pub.publish(String(data=json.dumps(_strict_json(summary))))
-        status = DiagnosticStatus(name=f'{self.get_name()}: controller', hardware_id='remote')
         state = self.loop.watchdog.state
         bad = summary['constraint_violations'] > 0 or state in (
             WatchdogState.STALE_COMMAND, WatchdogState.STALE_FEEDBACK)
-        status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
-        status.message = state.name
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in summary.items()]
-        out = DiagnosticArray(status=[status])
-        out.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(out)
+        status.summary(WARN if bad else OK, state.name)
+        for key, value in summary.items():
+            status.add(key, value)
 
 
 def main(args=None):

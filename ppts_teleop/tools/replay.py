@@ -18,7 +18,7 @@ from ppts_teleop.core.bag_io import BagError, BagReader, jazzy_typestore
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.teleop_pipeline import HandSample, TeleopPipeline
 from ppts_teleop.tools.launcher import config_file, strip_ros_args
-from ppts_teleop.tools.params_files import node_params
+from ppts_teleop.tools.params_files import node_params, SCHEMAS
 
 HAND_TOPICS = {'/haptic/left/pose': 'left', '/haptic/right/pose': 'right'}
 
@@ -38,16 +38,12 @@ def hand_samples(bag):
 
 
 def pipeline_params(config_dir=None):
-    """(master, relay, remote, scara_sim) parameter dicts from the params files."""
-    from ppts_teleop.nodes import master, relay, remote, scara_sim
-
+    """(master, relay, remote, scara_sim) typed configs from the params files."""
     def path(name):
         return Path(config_dir) / name if config_dir else config_file(name)
 
-    return (node_params(master.PARAMS, path('master.yaml'), 'master'),
-            node_params(relay.PARAMS, path('relay.yaml'), 'relay'),
-            node_params(remote.PARAMS, path('remote.yaml'), 'remote'),
-            node_params(scara_sim.PARAMS, path('scara_sim.yaml'), 'scara_sim'))
+    return tuple(node_params(SCHEMAS[name], path(name)) for name in
+                 ('master.yaml', 'relay.yaml', 'remote.yaml', 'scara_sim.yaml'))
 
 
 def replay(bag, config_dir=None, t_end=None):

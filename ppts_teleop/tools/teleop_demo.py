@@ -66,7 +66,8 @@ def parse_args(argv):
     parser.add_argument('--trigger', choices=('periodic', 'static', 'dynamic'), default=None,
                         help='the event trigger of the remote (default: that of remote.yaml)')
     parser.add_argument('--remote-param', action='append', default=[], metavar='NAME:=VALUE',
-                        help='override a parameter of the remote (repeatable)')
+                        help='override a parameter of the remote, nested names dotted '
+                        '(controller.budget2:=0.2, trigger.beta:=[0.3,0.3]; repeatable)')
     parser.add_argument('--two-host', action='store_true',
                         help='operator and robot side in two network namespaces joined by a '
                         'veth pair, DDS by unicast across it (needs root; see two_host.py)')
@@ -188,7 +189,7 @@ def run(args, placement=None):
     try:
         remote_params = dict(item.split(':=', 1) for item in args.remote_param)
         if args.trigger:
-            remote_params['trigger'] = args.trigger
+            remote_params['trigger.kind'] = args.trigger
         progress = Progress(args.quiet)
         start_graph(graph, out, args.composed, args.record_joint_states,
                     args.realtime_priority, remote_ready=progress.wait_remote,

@@ -2,13 +2,15 @@
 import numpy as np
 
 from ppts_teleop.core.master_loop import fusion_config, MasterLoop
+from ppts_teleop.core.params.master import SCHEMA
 
 import pytest
 
-PARAMS = {'rate': 100.0, 'hand_timeout': 0.25, 'noise_left': 5e-4, 'noise_right': 5e-4,
+VALUES = {'rate': 100.0, 'hand_timeout': 0.25, 'noise_left': 5e-4, 'noise_right': 5e-4,
           'accel_psd': 0.05, 'reorder_window': 0.1, 'offset_left': [0.0, 0.0, 0.0],
           'offset_right': [0.0, 0.0, 0.0], 'estimate_relative_offset': True, 'bias_tau': 2.0,
           'prediction_horizon': 0.0, 'scale': 2.0, 'master_offset': [0.1, 0.0, -0.2]}
+PARAMS = SCHEMA.build(VALUES)
 
 
 def test_command_is_the_scaled_fused_state_at_the_newest_stamp():
@@ -29,7 +31,7 @@ def test_command_is_the_scaled_fused_state_at_the_newest_stamp():
 
 def test_silence_and_a_clock_jump_back():
     """No command once both hands are silent; a jump back by > 1 s resets the fusion."""
-    loop = MasterLoop(dict(PARAMS, prediction_horizon=0.05))
+    loop = MasterLoop(SCHEMA.build(dict(VALUES, prediction_horizon=0.05)))
     loop.on_sample('left', 10.0, (0.0, 0.0, 0.0))
     assert loop.tick(10.02)[0] == pytest.approx(10.02)        # min(now, t_last + horizon)
     assert loop.tick(10.3) is None and loop.active == ()

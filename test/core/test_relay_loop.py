@@ -1,9 +1,10 @@
 """The link's core: order, arrival times, timer wake-ups, clock jumps, live link changes."""
+from ppts_teleop.core.params.relay import SCHEMA
 from ppts_teleop.core.relay_loop import delay_config, IDLE_PERIOD, RelayLoop
 
 import pytest
 
-PARAMS = {'delay': 0.5, 'max_queue': 100, 'jitter': 0.0, 'loss': 0.0, 'seed': 0}
+PARAMS = SCHEMA.build({'delay': 0.5, 'max_queue': 100, 'jitter': 0.0, 'loss': 0.0, 'seed': 0})
 
 
 def test_items_come_out_in_order_with_their_arrival_times():

@@ -6,6 +6,7 @@ import numpy as np
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+from ppts_teleop.core.params.scara_sim import SCHEMA as SIM
 from ppts_teleop.core.sim_hardware import check_substeps, SeededDisturbance, SimHardware
 
 import pytest
@@ -95,9 +96,9 @@ def test_seeded_disturbance_and_from_params(model):
          'initial_velocity': V0, 'disturbance_amplitude': [0.0, 0.0],
          'disturbance_frequency': [8.0, 10.0], 'disturbance_noise_std': 0.0,
          'disturbance_seed': 0}
-    assert SimHardware.from_params(model, p).plant.disturbance is None
+    assert SimHardware.from_params(model, SIM.build(p)).plant.disturbance is None
     p['disturbance_amplitude'] = [1.0, 0.0]
-    hw = SimHardware.from_params(model, p, origin=0.0)
+    hw = SimHardware.from_params(model, SIM.build(p), origin=0.0)
     assert isinstance(hw.plant.disturbance, SeededDisturbance)
     np.testing.assert_array_equal(hw.read().q, Q0)
 

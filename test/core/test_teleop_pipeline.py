@@ -1,4 +1,5 @@
 """The deterministic replay pipeline: repeatable, and it keeps the controller's promises."""
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -49,9 +50,9 @@ def test_replay_is_bit_for_bit_repeatable(params, run):
 def test_tracking_starts_after_the_link_delay(params, run):
     """Commands reach the remote only after the relay's delay: control starts after 0.5 s."""
     periods = len(run.t)
-    dt = 1.0 / params[2]['control_rate']
+    dt = params[2].dt
     # 4 s of steps; the first 0.5 s + one master period + one feedback step have no command.
-    assert 4.0 / dt - periods >= (params[1]['delay'] + 1.0 / params[0]['rate']) / dt - 2
+    assert 4.0 / dt - periods >= (params[1].delay + 1.0 / params[0].rate) / dt - 2
 
 
 def test_constraint_and_event_trigger(run):
@@ -72,14 +73,14 @@ def test_master_stops_when_both_hands_are_silent(params):
     master.on_sample('right', 0.0, (0.0, 0.0, 0.0))
     m = params[0]
     assert master.tick(0.01) is not None and master.active == ('left', 'right')
-    assert master.tick(m['hand_timeout'] + 0.01) is None and master.active == ()
+    assert master.tick(m.hand_timeout + 0.01) is None and master.active == ()
 
 
 def test_a_disturbed_plant_replays_repeatably(params):
     """The scara_sim disturbance enters the replay: repeatable, and it moves the plant."""
     master, relay, remote, sim = params
-    disturbed = dict(sim, disturbance_amplitude=[3.0, 1.5], disturbance_noise_std=0.5,
-                     disturbance_seed=7)
+    disturbed = dataclasses.replace(sim, disturbance_amplitude=(3.0, 1.5),
+                                    disturbance_noise_std=0.5, disturbance_seed=7)
     samples = operator_samples(1.0)
     runs = [TeleopPipeline(master, relay, remote, cfg).run(samples, t_end=1.5)
             for cfg in (sim, disturbed, disturbed)]

@@ -1,0 +1,1 @@
+"""Parameter schemas of the nodes and their typed configs (see :mod:`.schema`)."""
