@@ -322,6 +322,8 @@ class RemoteLoop:
             'commands_sent': s.commands_sent,
             'zero_commands': s.zero_commands,
             'trigger': self.config.trigger.kind,
+            'trigger_beta': list(self.config.trigger.beta),
+            'trigger_gamma': list(self.config.trigger.gamma),
             'trigger_counts': self.trigger_totals.tolist(),
             'trigger_min_inter_event': trig['min_inter_event'],
             'trigger_median_inter_event': trig['median_inter_event'],

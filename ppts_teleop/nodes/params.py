@@ -42,6 +42,20 @@ def _ros_value(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
+def _warn_unknown(node, schema: Schema) -> None:
+    """Warn about given parameters this node does not have (a renamed one is ignored by ROS)."""
+    given = getattr(node, '_parameter_overrides', {}) or {}
+    unknown = sorted(name for name in given if name not in schema.by_name
+                     and not node.has_parameter(name))
+    for name in unknown:
+        leaf = name.split('.')[-1]
+        like = [n for n in schema.by_name if n.split('.')[-1] == leaf or
+                n.replace('.', '_').endswith(name)]
+        hint = f' (did you mean {", ".join(like)}?)' if like else ''
+        node.get_logger().warning(f'parameter {name} is not one of {schema.node}\'s: '
+                                  f'ignored{hint}')
+
+
 def declare_params(node, schema: Schema, on_change: Optional[Callable[[Any, set], None]] = None,
                    extra_check: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None):
     """
@@ -57,6 +71,7 @@ def declare_params(node, schema: Schema, on_change: Optional[Callable[[Any, set]
     except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
         raise ConfigError(str(exc)) from None
     values = {spec.name: node.get_parameter(spec.name).value for spec in schema.params}
+    _warn_unknown(node, schema)
     config = schema.build(values)
     reason = extra_check(values) if extra_check is not None else None
     if reason:

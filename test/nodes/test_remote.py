@@ -195,11 +195,11 @@ def test_tracks_the_delayed_circle_with_events_and_survives_stale_and_bad_input(
 
 @pytest.mark.ros
 @pytest.mark.parametrize('params,reason', [
-    ({'T': 0.0}, 'T'),
-    ({'T': 1.0, 'alpha': 1.0}, 'alpha'),
-    ({'a': 0.5, 'T': 1.0}, 'a > alpha'),
-    ({'trigger_gamma': [0.1]}, 'trigger_gamma'),
-    ({'controller': 'abc'}, 'JSON object'),
+    ({'controller.T': 0.0}, 'controller.T'),
+    ({'controller.T': 1.0, 'controller.alpha': 1.0}, 'alpha'),
+    ({'controller.a': 0.5, 'controller.T': 1.0}, 'a > alpha'),
+    ({'trigger.gamma': [0.1]}, 'trigger.gamma'),
+    ({'trigger.kind': 'sometimes'}, 'trigger.kind must be one of'),
 ])
 def test_invalid_parameters_are_refused_with_a_reason(params, reason):
     with NodeProcess('remote', params=params) as remote:
