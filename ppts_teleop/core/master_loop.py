@@ -18,12 +18,16 @@ from ppts_teleop.core.params.master import MasterConfig
 __all__ = ['MasterLoop', 'fusion_config']
 
 
+def _triple(v: Sequence[float]) -> Tuple[float, float, float]:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
 def fusion_config(m: MasterConfig) -> FusionConfig:
     """Build the FusionConfig from the master's config ``m``."""
     return FusionConfig(
         noise_left=m.noise_left, noise_right=m.noise_right, accel_psd=m.accel_psd,
         hand_timeout=m.hand_timeout, reorder_window=m.reorder_window,
-        offset_left=tuple(m.offset_left), offset_right=tuple(m.offset_right),
+        offset_left=_triple(m.offset_left), offset_right=_triple(m.offset_right),
         estimate_relative_offset=m.estimate_relative_offset, bias_tau=m.bias_tau)
 
 
@@ -60,7 +64,7 @@ class MasterLoop:
             self.clock_resets += 1
             t_last = None
         self.active = active = fusion.active_hands(now) if t_last is not None else ()
-        if not active:
+        if not active or t_last is None:
             return None
         horizon = self.horizon
         t_ref = min(now, t_last + horizon) if horizon > 0.0 else t_last

@@ -38,7 +38,7 @@ RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspa
 class RunStats:
     """Counters and the figures of merit of a run."""
 
-    def __init__(self, T, window=20000):
+    def __init__(self, T: float, window: int = 20000):
         self.T = T
         self.control_periods = 0
         self.commands_sent = 0
@@ -54,11 +54,12 @@ class RunStats:
         self.e1_max_after_T = 0.0
         self.e2_max_after_T = 0.0
         self.samples_after_T = 0
-        self.latency = deque(maxlen=window)
-        self.periods = deque(maxlen=window)
-        self.feedback_age = deque(maxlen=window)
+        self.latency: Deque[float] = deque(maxlen=window)
+        self.periods: Deque[float] = deque(maxlen=window)
+        self.feedback_age: Deque[float] = deque(maxlen=window)
 
-    def record(self, t, e1, e2, z1, kc, lower, upper):
+    def record(self, t: float, e1: np.ndarray, e2: np.ndarray, z1: np.ndarray, kc: float,
+               lower: np.ndarray, upper: np.ndarray) -> None:
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
         if np.any(e1 <= lower) or np.any(e1 >= upper):
             self.constraint_violations += 1
@@ -72,7 +73,7 @@ class RunStats:
             self.e2_max_after_T = max(self.e2_max_after_T, float(np.linalg.norm(e2)))
 
     @staticmethod
-    def percentile(values, q):
+    def percentile(values: Sequence[float], q: float) -> float:
         """Percentile q (0..100) of a deque, NaN when empty."""
         return float(np.percentile(np.fromiter(values, float), q)) if values else math.nan
 
@@ -105,7 +106,7 @@ class Tick:
     fired: Optional[np.ndarray] = None
 
     @property
-    def publish(self):
+    def publish(self) -> bool:
         """Tell whether an effort command is to be sent (some joint's trigger fired)."""
         return self.fired is not None and bool(self.fired.any())
 
@@ -135,14 +136,14 @@ class RemoteLoop:
                                            max_age=p.feedback.max_age,
                                            command_delay=p.feedback.command_delay)
         self.stats = RunStats(p.controller.T)
-        self.t_start = None                    # PPTS t0 on this loop's time scale (s)
-        self.x1 = None
-        self.x2 = None
+        self.t_start: Optional[float] = None   # PPTS t0 on this loop's time scale (s)
+        self.x1: Any = None                    # newest joint state (rad, rad/s), or None
+        self.x2: Any = None
         self.feedback_stamp = math.nan
-        self.feedback_effort = np.zeros(2)
-        self.sent = deque(maxlen=64)           # (send time s, torque N m) of commands sent
-        self.ref_history = deque(maxlen=256)   # (time s, x1d, dx1d) of recent periods
-        self.last_tick = None
+        self.feedback_effort: Any = np.zeros(2)
+        self.sent: Deque[Tuple[float, np.ndarray]] = deque(maxlen=64)   # (send s, torque N m)
+        self.ref_history: Deque[Tuple[Any, Any, Any]] = deque(maxlen=256)  # (s, x1d, dx1d)
+        self.last_tick: Optional[float] = None
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
 
@@ -181,7 +182,7 @@ class RemoteLoop:
             changed.append('feedback')
         return changed
 
-    def on_pose(self, now, stamp, position):
+    def on_pose(self, now: float, stamp: float, position: Sequence[float]) -> PoseResult:
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
         try:
             p_base = self.wmap.position(position)
@@ -202,7 +203,8 @@ class RemoteLoop:
         self.watchdog.command(now)
         return PoseResult(True, result.clamped, reason)
 
-    def on_feedback(self, now, stamp, x1, x2, effort=None):
+    def on_feedback(self, now: float, stamp: float, x1: Any, x2: Any,
+                    effort: Any = None) -> bool:
         """
         Keep the newest joint state: position (rad), velocity (rad/s), applied effort (N m).
 
@@ -222,7 +224,7 @@ class RemoteLoop:
         self.watchdog.feedback(now)
         return True
 
-    def control(self, now):
+    def control(self, now: float) -> Tick:
         """One control period at ``now``: watchdog, reference, controller, trigger."""
         tick = Tick()
         if self.last_tick is not None:
@@ -272,7 +274,7 @@ class RemoteLoop:
             self.stats.latency.append(now - self.reference.stamp_in_use)
         return tick
 
-    def _check_measured(self):
+    def _check_measured(self) -> None:
         """
         Constraint and error figures of the measured state against the reference of its stamp.
 
@@ -289,6 +291,8 @@ class RemoteLoop:
             k -= 1
         tk, x1d, dx1d = hist[k]
         x1d = x1d + dx1d * (s - tk)  # the reference at s, first order (s - tk < 1 period)
+        if self.t_start is None:
+            return
         ts = s - self.t_start
         if ts < 0.0:
             return
@@ -298,7 +302,7 @@ class RemoteLoop:
         self.stats.record(ts, e1, self.x2 - dx1d, z1, self.controller.bt.kc(ts),
                           np.asarray(lower), np.asarray(upper))
 
-    def inter_event(self, t, fired):
+    def inter_event(self, t: float, fired: Sequence[bool]) -> List[float]:
         """Inter-event times (s) of the joints that fired at ``t`` (NaN for the others)."""
         inter = []
         for j in range(2):
@@ -310,7 +314,7 @@ class RemoteLoop:
                 inter.append(math.nan)
         return inter
 
-    def summary(self):
+    def summary(self) -> Dict[str, Any]:
         """Figures of the run so far (SI units) as a dict."""
         s = self.stats
         trig = self.trigger.stats()

@@ -93,8 +93,8 @@ class SimHardware:
         """
         Build from the ``scara_sim`` config ``p`` (a SimConfig) for RobotModel ``model``.
 
-        ``p`` is a :class:`~ppts_teleop.core.params.scara_sim.SimConfig`. Uses integration_step, effort_limit, initial_position/velocity, max_catch_up and the
-        disturbance_* values.
+        ``p`` is a :class:`~ppts_teleop.core.params.scara_sim.SimConfig`. Uses integration_step,
+        effort_limit, initial_position/velocity, max_catch_up and the disturbance_* values.
         """
         disturbance = SeededDisturbance(p.disturbance_amplitude, p.disturbance_frequency,
                                         p.disturbance_noise_std, p.disturbance_seed)

@@ -14,6 +14,7 @@ ClosedLoop`. The same inputs give the same outputs, bit for bit, on one machine.
 """
 from dataclasses import dataclass, field
 import math
+from typing import Any, List
 
 import numpy as np
 
@@ -84,12 +85,12 @@ class TeleopPipeline:
         self.hardware = SimHardware.from_params(self.remote.model, sim, origin=0.0)
         self.loop = ClosedLoop(self.hardware, self._update, self.dt,
                                feedback_delay=int(feedback_delay))
-        self._samples = []
+        self._samples: List[HandSample] = []
         self._k_sample = 0
         self._base = 0.0
         self._next_master = self.master.period
-        self._rows = None
-        self._events = None
+        self._rows: Any = None
+        self._events: Any = None
 
     def _update(self, now, reading):
         """One control period at ``now``: operator samples, master, link, remote (the update)."""

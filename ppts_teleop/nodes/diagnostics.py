@@ -124,7 +124,7 @@ class Updater:
 
     def add(self, name: str, task: Callable[..., None],
             hardware_id: Optional[str] = None) -> None:
-        """Add a task: ``task(status)`` or, for a :class:`FrequencyStatus`, ``task(status, now)``."""
+        """Add a task: ``task(status)``, or ``task(status, now)`` for a FrequencyStatus."""
         self.tasks.append((name, task, hardware_id or self.hardware_id))
 
     def add_frequency(self, frequency: FrequencyStatus) -> FrequencyStatus:

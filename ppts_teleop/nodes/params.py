@@ -52,7 +52,7 @@ def _warn_unknown(node, schema: Schema) -> None:
         like = [n for n in schema.by_name if n.split('.')[-1] == leaf or
                 n.replace('.', '_').endswith(name)]
         hint = f' (did you mean {", ".join(like)}?)' if like else ''
-        node.get_logger().warning(f'parameter {name} is not one of {schema.node}\'s: '
+        node.get_logger().warning(f"parameter {name} is not one of {schema.node}'s: "
                                   f'ignored{hint}')
 
 

@@ -9,7 +9,6 @@ import argparse
 from pathlib import Path
 import sys
 
-from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params import haptic_device, master, relay, remote, scara_sim
 from ppts_teleop.core.params.schema import flatten_sections, Schema
 
@@ -27,7 +26,7 @@ _INSTANCES = {'haptic_device.yaml': ('haptic_left', 'haptic_right')}
 
 
 def node_params(schema: Schema, path, node_name=None):
-    """Return the typed config of ``schema``'s node (or ``node_name``) from params file ``path``."""
+    """Return the typed config of ``schema``'s node (or ``node_name``) from the file ``path``."""
     return schema.load(Path(path), node_name)
 
 

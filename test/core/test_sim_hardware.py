@@ -4,9 +4,9 @@ import math
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.params.scara_sim import SCHEMA as SIM
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
-from ppts_teleop.core.params.scara_sim import SCHEMA as SIM
 from ppts_teleop.core.sim_hardware import check_substeps, SeededDisturbance, SimHardware
 
 import pytest

@@ -17,7 +17,7 @@ _OP = {f.name: f.default for f in fields(OperatorConfig)}
 
 
 def _op(name: str, description: str, **kw: Any) -> Any:
-    """A read-only operator field whose default is OperatorConfig's."""
+    """Declare a read-only operator field whose default is OperatorConfig's."""
     return param(_OP[name], description, read_only=True, **kw)
 
 

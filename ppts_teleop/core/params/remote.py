@@ -14,15 +14,15 @@ from typing import Any, Dict, Optional, Tuple
 from ppts_teleop.core.controller_practical import PracticalConfig
 from ppts_teleop.core.params.schema import decay, finite_list, param, Schema, section
 
-__all__ = ['ControllerParams', 'DiagnosticsParams', 'DynamicParams', 'FeedbackParams', 'ReferenceParams',
-           'RemoteConfig', 'SCHEMA', 'TriggerParams', 'WatchdogParams', 'WorkspaceParams',
-           'controller_dict']
+__all__ = ['ControllerParams', 'DiagnosticsParams', 'DynamicParams', 'FeedbackParams',
+           'ReferenceParams', 'RemoteConfig', 'SCHEMA', 'TriggerParams', 'WatchdogParams',
+           'WorkspaceParams', 'controller_dict']
 
 _PRACTICAL = {f.name: f.default for f in fields(PracticalConfig)}
 
 
 def _practical(name: str, description: str, **kw: Any) -> Any:
-    """A read-only controller field whose default is PracticalConfig's."""
+    """Declare a read-only controller field whose default is PracticalConfig's."""
     return param(_PRACTICAL[name], description, read_only=True, **kw)
 
 
@@ -59,7 +59,7 @@ class ControllerParams:
                                    hi=1.0)
     iota: float = _practical('iota', 'fixed iota1 = iota2 when gain_budget is false', lo=0.0,
                              hi=1.0)
-    epsilon1: float = _practical('epsilon1', 'mu_c = sqrt((kc\'/kc)^2 + epsilon1), eq. 15',
+    epsilon1: float = _practical('epsilon1', "mu_c = sqrt((kc'/kc)^2 + epsilon1), eq. 15",
                                  lo=0.0, hi=1.0)
     brake_share: float = _practical('brake_share', 'share of the torque margin used to brake',
                                     lo=0.0, hi=1.0)

@@ -71,8 +71,8 @@ def param(default: Any, description: str, lo: Optional[float] = None,
           read_only: bool = False, check: Optional[Check] = None,
           name: Optional[str] = None) -> Any:
     """Declare one config field as a parameter (``name`` when the field's is a keyword)."""
-    meta = {'param': dict(description=description, lo=lo, hi=hi, choices=choices,
-                          read_only=read_only, check=check, name=name)}
+    meta = {'param': {'description': description, 'lo': lo, 'hi': hi, 'choices': choices,
+                      'read_only': read_only, 'check': check, 'name': name}}
     return field(default=default, metadata=meta)
 
 
