@@ -1,7 +1,8 @@
 # Defaults of the `practical` PPTS controller (ppts_teleop/core/controller_practical.py,
-# PracticalConfig.from_yaml).  Not a node: the remote node builds its PracticalConfig from its own
-# parameters plus the `controller` JSON override; this file documents every field with its default
-# and is what `PracticalConfig.from_yaml(path)` reads.  Units: s, rad, rad/s, N m.
+# PracticalConfig.from_yaml).  Not a node: it documents PracticalConfig's own defaults (those of
+# the planar robot runs, held equal to the dataclass by test/core/test_params.py).  The remote node
+# takes its controller from its `controller.*` parameters (config/remote.yaml: the SCARA's eps
+# 0.01 and budgets 0.1/0.3; the other fields default to these).  Units: s, rad, rad/s, N m.
 practical_controller:
   ros__parameters:
     T: 1.0                     # s, prescribed settling time (Theorem 1)
