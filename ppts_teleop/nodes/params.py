@@ -6,7 +6,7 @@ Schema` with its ParameterDescriptor (description, range, read-only), builds the
 refuses an invalid later set with the reason, and hands a valid one, as a new typed config, to
 ``on_change`` (which applies it; a parameter that cannot take effect at runtime is read-only).
 """
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, Iterable, Optional
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.schema import Param, Schema
@@ -15,7 +15,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-__all__ = ['declare_params', 'descriptor']
+__all__ = ['declare_params', 'descriptor', 'GENERIC']
 
 
 def descriptor(spec: Param) -> ParameterDescriptor:
@@ -42,11 +42,15 @@ def _ros_value(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
-def _warn_unknown(node, schema: Schema) -> None:
+GENERIC = ('cpu_affinity', 'nice', 'realtime_priority', 'use_sim_time')
+"""Parameters every node takes besides its schema's (nodes/runtime.py, rclpy)."""
+
+
+def _warn_unknown(node, schema: Schema, known: Iterable[str]) -> None:
     """Warn about given parameters this node does not have (a renamed one is ignored by ROS)."""
     given = getattr(node, '_parameter_overrides', {}) or {}
-    unknown = sorted(name for name in given if name not in schema.by_name
-                     and not node.has_parameter(name))
+    ok = set(schema.by_name) | set(GENERIC) | set(known)
+    unknown = sorted(name for name in given if name not in ok)
     for name in unknown:
         leaf = name.split('.')[-1]
         like = [n for n in schema.by_name if n.split('.')[-1] == leaf or
@@ -57,13 +61,15 @@ def _warn_unknown(node, schema: Schema) -> None:
 
 
 def declare_params(node, schema: Schema, on_change: Optional[Callable[[Any, set], None]] = None,
-                   extra_check: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None):
+                   extra_check: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None,
+                   known: Iterable[str] = ()):
     """
     Declare ``schema`` on ``node`` and return its typed config; check and apply later sets.
 
     ``extra_check(values)`` may refuse values the ROS side alone can judge (message types).
-    ``on_change(config, names)`` gets the new config after a valid set of ``names``. Raises
-    ConfigError at start for an invalid value.
+    ``on_change(config, names)`` gets the new config after a valid set of ``names``. Given
+    parameters neither in the schema nor ``known`` (another node's in the same process) are
+    warned about, with the new name of a renamed one. Raises ConfigError for an invalid value.
     """
     try:
         for spec in schema.params:
@@ -71,7 +77,7 @@ def declare_params(node, schema: Schema, on_change: Optional[Callable[[Any, set]
     except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
         raise ConfigError(str(exc)) from None
     values = {spec.name: node.get_parameter(spec.name).value for spec in schema.params}
-    _warn_unknown(node, schema)
+    _warn_unknown(node, schema, known)
     config = schema.build(values)
     reason = extra_check(values) if extra_check is not None else None
     if reason:

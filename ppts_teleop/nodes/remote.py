@@ -23,6 +23,7 @@ from geometry_msgs.msg import PoseStamped
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.params.remote import SCHEMA
+from ppts_teleop.core.params.scara_sim import SCHEMA as SIM_SCHEMA
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
@@ -57,7 +58,8 @@ class Remote(Node):
 
     def __init__(self, hardware=None):
         super().__init__('remote')
-        p = declare_params(self, SCHEMA, on_change=self.on_parameters)
+        p = declare_params(self, SCHEMA, on_change=self.on_parameters,
+                           known=() if hardware is None else SIM_SCHEMA.by_name)
         self.config = p
         self.loop = RemoteLoop(p)
         self.epoch = None  # node-clock seconds subtracted from every time (float precision)

@@ -16,6 +16,7 @@ older backlog is dropped and counted (the simulation then runs slower than the c
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.params.remote import SCHEMA as REMOTE_SCHEMA
 from ppts_teleop.core.params.scara_sim import SCHEMA
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.sim_hardware import SimHardware
@@ -41,7 +42,8 @@ class ScaraSim(Node):
 
     def __init__(self, driven=False):
         super().__init__('scara_sim')
-        p = declare_params(self, SCHEMA, on_change=self.on_parameters)
+        p = declare_params(self, SCHEMA, on_change=self.on_parameters,
+                           known=REMOTE_SCHEMA.by_name if driven else ())
         self.model = RobotModel.from_urdf(urdf_path(p.urdf))
         if self.model.nq != len(JOINT_NAMES):
             raise ConfigError(f'{p.urdf} has {self.model.nq} joints, expected 2')
