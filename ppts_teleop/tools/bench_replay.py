@@ -65,7 +65,7 @@ def run(bag=BAG, repeats=2):
     for name, compiled in (('compiled', True), ('reference', False)):
         runs = [_replay(samples, params, compiled) for _ in range(repeats)]
         result, wall, cpu = min(runs, key=lambda r: r[2])
-        simulated = len(result.t) / params[2]['control_rate']
+        simulated = len(result.t) / params[2].control_rate
         figures[f'replay_sim_s_per_wall_s_{name}'] = round(simulated / wall, 2)
         figures[f'replay_sim_s_per_cpu_s_{name}'] = round(simulated / cpu, 2)
         if name == 'compiled':
