@@ -15,11 +15,16 @@ the first :meth:`~SimHardware.advance` when not given).
 from collections import deque
 from dataclasses import dataclass
 import math
+from typing import Optional, TYPE_CHECKING
 
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
+
+if TYPE_CHECKING:
+    from ppts_teleop.core.params.scara_sim import SimConfig
+    from ppts_teleop.core.robot_model import RobotModel
 
 __all__ = ['JointReading', 'SeededDisturbance', 'SimHardware']
 
@@ -89,7 +94,8 @@ class SimHardware:
                       'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
 
     @classmethod
-    def from_params(cls, model, p, origin=None):
+    def from_params(cls, model: 'RobotModel', p: 'SimConfig',
+                    origin: Optional[float] = None) -> 'SimHardware':
         """
         Build from the ``scara_sim`` config ``p`` (a SimConfig) for RobotModel ``model``.
 
