@@ -86,3 +86,23 @@ def test_remote_applies_trigger_sets_and_refuses_invalid_and_read_only_ones():
         finally:
             if remote.alive():
                 remote.interrupt()
+
+
+@pytest.mark.ros
+def test_scara_sim_applies_max_catch_up_and_keeps_its_plant_read_only():
+    with Probe() as probe:
+        sim = NodeProcess('scara_sim', params_file=config('scara_sim.yaml'))
+        try:
+            assert set_params(probe, 'scara_sim', sim, max_catch_up=0.05) == [(True, '')]
+            assert wait_for(lambda: 'max_catch_up now 0.05 s' in sim.output(), 10.0)
+            assert get_param(probe, 'scara_sim', sim, 'max_catch_up').double_value == 0.05
+            ok, reason = set_params(probe, 'scara_sim', sim, max_catch_up=5.0)[0]
+            assert not ok and 'max_catch_up' in reason
+            ok, reason = set_params(probe, 'scara_sim', sim, effort_limit=[1.0, 1.0])[0]
+            assert not ok and 'read-only' in reason
+            assert list(get_param(probe, 'scara_sim', sim,
+                                  'effort_limit').double_array_value) == [40.0, 20.0]
+            assert sim.interrupt() == 0
+        finally:
+            if sim.alive():
+                sim.interrupt()
