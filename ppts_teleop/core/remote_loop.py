@@ -12,15 +12,15 @@ command and fresh feedback are both present; stale data do not restart it.
 """
 from collections import deque
 from dataclasses import dataclass
-import json
 import math
-from typing import Optional
+from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
+from ppts_teleop.core.params.remote import controller_dict, RemoteConfig
 from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
@@ -28,30 +28,17 @@ from ppts_teleop.core.scara import Scara, WorkspaceMap
 from ppts_teleop.core.trigger import make_trigger
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
 
-__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict']
+__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'RUNTIME']
 
-
-def controller_dict(p):
-    """Return the PracticalConfig fields for the remote's parameter values ``p`` (dict)."""
-    d = {
-        'T': p['T'], 'eps': p['eps'], 'a': p['a'],
-        'kc': list(p['kc']), 'delta_kc': [list(p['delta_kc'])] * 2,
-        'dt': 1.0 / p['control_rate'],
-        'feedback_delay_steps': 0 if p['feedback_prediction'] else p['feedback_delay_steps'],
-        'delay_compensation': p['delay_compensation'],
-        'budget1': p['budget1'], 'budget2': p['budget2'],
-        'initial_error_bound': p['initial_error_bound'],
-    }
-    if p['alpha'] > 0.0:
-        d['alpha'] = p['alpha']
-    d.update(json.loads(p['controller']))
-    return d
+RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspace.offset',
+           'feedback.command_delay', 'feedback.max_age', 'state_decimation')
+"""Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
 
 class RunStats:
     """Counters and the figures of merit of a run."""
 
-    def __init__(self, T, window=20000):
+    def __init__(self, T: float, window: int = 20000):
         self.T = T
         self.control_periods = 0
         self.commands_sent = 0
@@ -67,11 +54,12 @@ class RunStats:
         self.e1_max_after_T = 0.0
         self.e2_max_after_T = 0.0
         self.samples_after_T = 0
-        self.latency = deque(maxlen=window)
-        self.periods = deque(maxlen=window)
-        self.feedback_age = deque(maxlen=window)
+        self.latency: Deque[float] = deque(maxlen=window)
+        self.periods: Deque[float] = deque(maxlen=window)
+        self.feedback_age: Deque[float] = deque(maxlen=window)
 
-    def record(self, t, e1, e2, z1, kc, lower, upper):
+    def record(self, t: float, e1: np.ndarray, e2: np.ndarray, z1: np.ndarray, kc: float,
+               lower: np.ndarray, upper: np.ndarray) -> None:
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
         if np.any(e1 <= lower) or np.any(e1 >= upper):
             self.constraint_violations += 1
@@ -85,7 +73,7 @@ class RunStats:
             self.e2_max_after_T = max(self.e2_max_after_T, float(np.linalg.norm(e2)))
 
     @staticmethod
-    def percentile(values, q):
+    def percentile(values: Sequence[float], q: float) -> float:
         """Percentile q (0..100) of a deque, NaN when empty."""
         return float(np.percentile(np.fromiter(values, float), q)) if values else math.nan
 
@@ -118,48 +106,83 @@ class Tick:
     fired: Optional[np.ndarray] = None
 
     @property
-    def publish(self):
+    def publish(self) -> bool:
         """Tell whether an effort command is to be sent (some joint's trigger fired)."""
         return self.fired is not None and bool(self.fired.any())
 
 
 class RemoteLoop:
-    """The remote's pipeline and bookkeeping for parameter values ``p`` (module docstring)."""
+    """The remote's pipeline and bookkeeping for a :class:`RemoteConfig` (module docstring)."""
 
-    def __init__(self, p):
-        self.p = dict(p)
-        self.dt = 1.0 / p['control_rate']
-        self.feedback_max_age = float(p['feedback_max_age'])   # s
-        self.feedback_prediction = bool(p['feedback_prediction'])
-        self.model = RobotModel.from_urdf(urdf_path(p['urdf']))
-        self.scara = Scara(urdf_path(p['urdf']), margin=p['workspace_margin'], elbow=p['elbow'])
-        self.wmap = WorkspaceMap(scale=p['workspace_scale'], yaw=p['workspace_yaw'],
-                                 offset=tuple(p['workspace_offset']))
+    def __init__(self, config: RemoteConfig):
+        """Build the pipeline for the typed ``config`` (ppts_teleop/core/params/remote.py)."""
+        self.config = p = config
+        self.dt = p.dt
+        self.feedback_max_age = p.feedback.max_age   # s
+        self.feedback_prediction = p.feedback.prediction
+        self.model = RobotModel.from_urdf(urdf_path(p.urdf))
+        w = p.workspace
+        self.scara = Scara(urdf_path(p.urdf), margin=w.margin, elbow=w.elbow)
+        self.wmap = WorkspaceMap(scale=w.scale, yaw=w.yaw, offset=tuple(w.offset))
+        r = p.reference
         self.reference = ReferenceGenerator(ReferenceConfig(
-            dt=self.dt, omega=p['reference_omega'], v_max=p['reference_v_max'],
-            a_max=p['reference_a_max'], lead=p['reference_lead']), n=2)
-        self.watchdog = Watchdog(WatchdogConfig(p['command_timeout'], p['feedback_timeout']))
+            dt=self.dt, omega=r.omega, v_max=r.v_max, a_max=r.a_max, lead=r.lead), n=2)
+        self.watchdog = Watchdog(WatchdogConfig(p.watchdog.command_timeout,
+                                                p.watchdog.feedback_timeout))
         self.controller_config = PracticalConfig.from_dict(controller_dict(p))
         self.controller = PracticalController(self.controller_config, model=self.model)
-        lam, theta, eta_max = p.get('trigger_dynamic', (None, None, None))
-        self.trigger = make_trigger(p.get('trigger', 'static'), p['trigger_beta'],
-                                    p['trigger_gamma'], lam, theta, eta_max, n=2, dt=self.dt)
+        self.trigger = self._make_trigger(p)
         self.predictor = FeedbackPredictor(self.model, max_step=self.dt,
-                                           max_age=p['feedback_max_age'],
-                                           command_delay=p['command_delay'])
-        self.stats = RunStats(p['T'])
-        self.t_start = None                    # PPTS t0 on this loop's time scale (s)
-        self.x1 = None
-        self.x2 = None
+                                           max_age=p.feedback.max_age,
+                                           command_delay=p.feedback.command_delay)
+        self.stats = RunStats(p.controller.T)
+        self.t_start: Optional[float] = None   # PPTS t0 on this loop's time scale (s)
+        self.x1: Any = None                    # newest joint state (rad, rad/s), or None
+        self.x2: Any = None
         self.feedback_stamp = math.nan
-        self.feedback_effort = np.zeros(2)
-        self.sent = deque(maxlen=64)           # (send time s, torque N m) of commands sent
-        self.ref_history = deque(maxlen=256)   # (time s, x1d, dx1d) of recent periods
-        self.last_tick = None
+        self.feedback_effort: Any = np.zeros(2)
+        self.sent: Deque[Tuple[float, np.ndarray]] = deque(maxlen=64)   # (send s, torque N m)
+        self.ref_history: Deque[Tuple[Any, Any, Any]] = deque(maxlen=256)  # (s, x1d, dx1d)
+        self.last_tick: Optional[float] = None
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
 
-    def on_pose(self, now, stamp, position):
+    def _make_trigger(self, p: RemoteConfig) -> Any:
+        t = p.trigger
+        return make_trigger(t.kind, list(t.beta), list(t.gamma), t.dynamic.lam,
+                            t.dynamic.theta, t.dynamic.eta_max, n=2, dt=self.dt)
+
+    def reconfigure(self, config: RemoteConfig) -> List[str]:
+        """
+        Apply the runtime parameters (:data:`RUNTIME`) of ``config`` from the next period on.
+
+        The trigger is rebuilt when its parameters changed (its held command is kept, so the
+        plant sees no jump); the watchdog timeouts, the workspace map and the feedback ages are
+        replaced. Returns the sections changed. Structural fields are read-only (not applied).
+        """
+        old, self.config = self.config, config
+        changed = []
+        if config.trigger != old.trigger:
+            u = self.trigger.u.copy()
+            self.trigger = self._make_trigger(config)
+            self.trigger.u[:] = u
+            changed.append('trigger')
+        if config.watchdog != old.watchdog:
+            self.watchdog.config = WatchdogConfig(config.watchdog.command_timeout,
+                                                  config.watchdog.feedback_timeout)
+            changed.append('watchdog')
+        w = config.workspace
+        if w != old.workspace:
+            self.wmap = WorkspaceMap(scale=w.scale, yaw=w.yaw, offset=tuple(w.offset))
+            changed.append('workspace')
+        if config.feedback != old.feedback:
+            self.feedback_max_age = config.feedback.max_age
+            self.predictor.max_age = config.feedback.max_age
+            self.predictor.command_delay = config.feedback.command_delay
+            changed.append('feedback')
+        return changed
+
+    def on_pose(self, now: float, stamp: float, position: Sequence[float]) -> PoseResult:
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
         try:
             p_base = self.wmap.position(position)
@@ -180,7 +203,8 @@ class RemoteLoop:
         self.watchdog.command(now)
         return PoseResult(True, result.clamped, reason)
 
-    def on_feedback(self, now, stamp, x1, x2, effort=None):
+    def on_feedback(self, now: float, stamp: float, x1: Any, x2: Any,
+                    effort: Any = None) -> bool:
         """
         Keep the newest joint state: position (rad), velocity (rad/s), applied effort (N m).
 
@@ -200,7 +224,7 @@ class RemoteLoop:
         self.watchdog.feedback(now)
         return True
 
-    def control(self, now):
+    def control(self, now: float) -> Tick:
         """One control period at ``now``: watchdog, reference, controller, trigger."""
         tick = Tick()
         if self.last_tick is not None:
@@ -250,7 +274,7 @@ class RemoteLoop:
             self.stats.latency.append(now - self.reference.stamp_in_use)
         return tick
 
-    def _check_measured(self):
+    def _check_measured(self) -> None:
         """
         Constraint and error figures of the measured state against the reference of its stamp.
 
@@ -267,6 +291,8 @@ class RemoteLoop:
             k -= 1
         tk, x1d, dx1d = hist[k]
         x1d = x1d + dx1d * (s - tk)  # the reference at s, first order (s - tk < 1 period)
+        if self.t_start is None:
+            return
         ts = s - self.t_start
         if ts < 0.0:
             return
@@ -276,7 +302,7 @@ class RemoteLoop:
         self.stats.record(ts, e1, self.x2 - dx1d, z1, self.controller.bt.kc(ts),
                           np.asarray(lower), np.asarray(upper))
 
-    def inter_event(self, t, fired):
+    def inter_event(self, t: float, fired: Sequence[bool]) -> List[float]:
         """Inter-event times (s) of the joints that fired at ``t`` (NaN for the others)."""
         inter = []
         for j in range(2):
@@ -288,7 +314,7 @@ class RemoteLoop:
                 inter.append(math.nan)
         return inter
 
-    def summary(self):
+    def summary(self) -> Dict[str, Any]:
         """Figures of the run so far (SI units) as a dict."""
         s = self.stats
         trig = self.trigger.stats()
@@ -299,7 +325,9 @@ class RemoteLoop:
             'skipped_periods': s.skipped_periods,
             'commands_sent': s.commands_sent,
             'zero_commands': s.zero_commands,
-            'trigger': self.p.get('trigger', 'static'),
+            'trigger': self.config.trigger.kind,
+            'trigger_beta': list(self.config.trigger.beta),
+            'trigger_gamma': list(self.config.trigger.gamma),
             'trigger_counts': self.trigger_totals.tolist(),
             'trigger_min_inter_event': trig['min_inter_event'],
             'trigger_median_inter_event': trig['median_inter_event'],
@@ -309,8 +337,8 @@ class RemoteLoop:
             'e1_max_after_T': s.e1_max_after_T if after else None,
             'e2_max_after_T': s.e2_max_after_T if after else None,
             'samples_after_T': s.samples_after_T,
-            'eps_bound': self.p['eps'],
-            'T': self.p['T'],
+            'eps_bound': self.config.controller.eps,
+            'T': self.config.controller.T,
             'ik_clamps': s.ik_clamps,
             'nan_drops': s.nan_drops,
             'out_of_order_drops': s.out_of_order,
