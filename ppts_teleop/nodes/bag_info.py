@@ -4,11 +4,10 @@ Print what ``ros2 bag info`` prints for a bag: ``bag_info BAG`` (folder or .mcap
 Exit status 0; 1 with one line naming the file and the problem when the bag cannot be read.
 """
 import argparse
-import signal
 import sys
 
-from ppts_teleop.core.bags import BagError
 from ppts_teleop.core.bags.info import bag_info
+from ppts_teleop.nodes.bag_cli import run_or_exit
 
 from rclpy.utilities import remove_ros_args
 
@@ -20,14 +19,7 @@ def main(args=None):
     parser = argparse.ArgumentParser(prog='bag_info', description='Print information on a bag.')
     parser.add_argument('bag', help='bag folder with metadata.yaml, or a .mcap / .db3 file')
     ns = parser.parse_args(remove_ros_args(sys.argv if args is None else ['', *args])[1:])
-    try:
-        text = bag_info(ns.bag)
-    except BagError as exc:
-        print(f'[ERROR] {exc}', file=sys.stderr, flush=True)
-        sys.exit(1)
-    except KeyboardInterrupt:
-        sys.exit(0)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # done: a late Ctrl-C changes nothing
+    text = run_or_exit(lambda: bag_info(ns.bag))
     print(text, end='', flush=True)
     sys.exit(0)
 

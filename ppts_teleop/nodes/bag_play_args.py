@@ -1,7 +1,7 @@
 """Command line of ``bag_player``: the flags of Jazzy's ``ros2 bag play`` (see bags/README.md)."""
 import argparse
-import re
 
+from ppts_teleop.nodes.bag_cli import regex_arg
 from ppts_teleop.nodes.bag_qos import load_qos_overrides
 
 __all__ = ['PlayOptions', 'parse_args', 'split_ros_args']
@@ -55,14 +55,6 @@ def _non_negative(text):
     return value
 
 
-def _regex(text):
-    try:
-        re.compile(text)
-    except re.error as exc:
-        raise argparse.ArgumentTypeError(f'invalid regular expression {text!r}: {exc}')
-    return text
-
-
 def parse_args(argv):
     """Parse the player command line (ROS arguments already removed)."""
     parser = argparse.ArgumentParser(prog='bag_player', description='Play back a rosbag2 bag.')
@@ -78,11 +70,11 @@ def parse_args(argv):
                         help='sleep SEC seconds before playing (each loop)')
     parser.add_argument('--topics', nargs='+', default=None, metavar='TOPIC',
                         help='play only these topics')
-    parser.add_argument('-e', '--regex', default='', type=_regex,
+    parser.add_argument('-e', '--regex', default='', type=regex_arg,
                         help='play only topics matching this regex')
     parser.add_argument('--exclude-topics', nargs='+', default=[], metavar='TOPIC',
                         help='do not play these topics')
-    parser.add_argument('-x', '--exclude-regex', default='', type=_regex,
+    parser.add_argument('-x', '--exclude-regex', default='', type=regex_arg,
                         help='do not play topics matching this regex')
     parser.add_argument('-m', '--remap', nargs='+', type=_remap_rule, default=[],
                         metavar='OLD:=NEW', help='rcl remapping rules for the played topics')

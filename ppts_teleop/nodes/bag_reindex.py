@@ -6,11 +6,11 @@ closed, keeping every message it had put on disk. Exit status 0; 1 with one line
 folder and the problem.
 """
 import argparse
-import signal
 import sys
 
-from ppts_teleop.core.bags import BagError, METADATA_VERSION, VERSIONS
+from ppts_teleop.core.bags import METADATA_VERSION, VERSIONS
 from ppts_teleop.core.bags.reindex import reindex
+from ppts_teleop.nodes.bag_cli import run_or_exit
 
 from rclpy.utilities import remove_ros_args
 
@@ -25,14 +25,7 @@ def main(args=None):
     parser.add_argument('--version', type=int, choices=list(VERSIONS), default=METADATA_VERSION,
                         help='metadata version to write (default %(default)s, as Jazzy)')
     ns = parser.parse_args(remove_ros_args(sys.argv if args is None else ['', *args])[1:])
-    try:
-        info = reindex(ns.bag, ns.version)
-    except BagError as exc:
-        print(f'[ERROR] {exc}', file=sys.stderr, flush=True)
-        sys.exit(1)
-    except KeyboardInterrupt:
-        sys.exit(0)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # done: a late Ctrl-C changes nothing
+    info = run_or_exit(lambda: reindex(ns.bag, ns.version))
     print(f"Wrote {ns.bag}/metadata.yaml: {len(info['relative_file_paths'])} file(s), "
           f"{info['message_count']} messages on {len(info['topics_with_message_count'])} "
           f'topics.', flush=True)

@@ -46,6 +46,7 @@ from ppts_teleop.core.bags import (BagError, BagWriter, COMPRESSION_MODES, make_
                                    register_msg_type, STORAGES)
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.nodes.bag_keys import Keyboard
+from ppts_teleop.nodes.bag_cli import regex_arg
 from ppts_teleop.nodes.bag_player import message_class
 from ppts_teleop.nodes.bag_qos import load_qos_overrides
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -92,14 +93,6 @@ class RecordOptions:
         self.keyboard = not ns.disable_keyboard_controls
 
 
-def _regex(text):
-    try:
-        re.compile(text)
-    except re.error as exc:
-        raise argparse.ArgumentTypeError(f'invalid regular expression {text!r}: {exc}')
-    return text
-
-
 def parse_args(argv):
     """Parse the recorder command line (ROS arguments already removed)."""
     parser = argparse.ArgumentParser(prog='recorder', description='Record topics to a bag.')
@@ -109,10 +102,10 @@ def parse_args(argv):
                         help='topics to record')
     parser.add_argument('-a', '--all', action='store_true', help='record all topics')
     parser.add_argument('--all-topics', action='store_true', help='same as --all')
-    parser.add_argument('-e', '--regex', default='', type=_regex,
+    parser.add_argument('-e', '--regex', default='', type=regex_arg,
                         help='record topics matching this regex')
     parser.add_argument('--exclude-regex', '-x', '--exclude', dest='exclude_regex', default='',
-                        type=_regex, help='exclude topics matching this regex')
+                        type=regex_arg, help='exclude topics matching this regex')
     parser.add_argument('--exclude-topics', nargs='+', default=[], metavar='TOPIC',
                         help='topics not to record (with --all / --regex)')
     parser.add_argument('--include-hidden-topics', action='store_true',
