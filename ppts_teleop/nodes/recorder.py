@@ -45,8 +45,8 @@ import time
 from ppts_teleop.core.bags import (BagError, BagWriter, COMPRESSION_MODES, make_qos,
                                    register_msg_type, STORAGES)
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.nodes.bag_keys import Keyboard
 from ppts_teleop.nodes.bag_cli import regex_arg
+from ppts_teleop.nodes.bag_keys import Keyboard
 from ppts_teleop.nodes.bag_player import message_class
 from ppts_teleop.nodes.bag_qos import load_qos_overrides
 from ppts_teleop.nodes.runtime import exit_with, run_node
