@@ -61,8 +61,12 @@ class ClosedLoop:
         self.late_periods = 0            # periods run a period or more behind the clock
         self.dropped_periods = 0         # periods dropped beyond max_backlog
 
-    def step(self, now):
-        """Run one control period at ``now`` (s); False when update returned STOP."""
+    def step(self, now, q_out=None):
+        """
+        Run one control period at ``now`` (s); False when update returned STOP.
+
+        q after every plant step goes to ``q_out`` (substeps, nq) when given, else to q_sub.
+        """
         hw = self.hardware
         reading = hw.read()
         self.current = reading
@@ -77,7 +81,7 @@ class ClosedLoop:
             return False
         if command is not None:
             hw.write(command)
-        hw.advance_steps(self.substeps, self.q_sub)
+        hw.advance_steps(self.substeps, self.q_sub if q_out is None else q_out)
         return True
 
     def run_until(self, now):

@@ -85,6 +85,10 @@ class SimHardware:
         limit = plant.effort_limit
         self._limit = None if limit is None else np.asarray(limit, dtype=float)
         self._limit_min = math.inf if limit is None else float(np.min(limit))
+        self._limit_l = (None if self._limit is None
+                         else np.broadcast_to(self._limit, (self.nq,)).tolist())
+        self._effort_of = None             # the command self._effort was clipped from
+        self._effort = self.command
         self.stats = {'commands_received': 0, 'commands_rejected': 0, 'saturated_commands': 0,
                       'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
 
@@ -117,11 +121,13 @@ class SimHardware:
         values; the previous command is then kept.
         """
         data = np.array(effort, dtype=float)
-        if data.shape != (self.nq,) or not np.isfinite(data).all():
+        values = data.tolist() if data.shape == (self.nq,) else None
+        if values is None or not all(map(math.isfinite, values)):
             self.stats['commands_rejected'] += 1
             return False
         self.stats['commands_received'] += 1
-        if float(np.abs(data).max()) > self._limit_min and np.any(np.abs(data) > self._limit):
+        if max(map(abs, values)) > self._limit_min and any(
+                abs(v) > lim for v, lim in zip(values, self._limit_l)):
             self.stats['saturated_commands'] += 1
         if at is None:
             self.pending.clear()
@@ -191,8 +197,12 @@ class SimHardware:
     def read(self):
         """Return the joint state as a :class:`JointReading` (arrays are not modified later)."""
         plant = self.plant
-        effort = self.command if self._limit is None else np.clip(
-            self.command, -self._limit, self._limit)
+        command = self.command
+        if command is not self._effort_of:   # clip once per command, not once per read
+            self._effort = command if self._limit is None else np.clip(
+                command, -self._limit, self._limit)
+            self._effort_of = command
+        effort = self._effort
         return JointReading(self.t, plant.q, plant.v, effort)
 
 

@@ -80,8 +80,29 @@ class SimResult:
         return float((np.abs(self.u) >= lim * (1 - 1e-9)).any(axis=1).mean())
 
 
-def _attr(step, name, default):
-    return getattr(step, name, default)
+def _check_constraint(constraint, x1d_at, ts, sub_offsets, q):
+    """
+    Return (violations, first violation time or None, min margin) over the plant steps run.
+
+    ts: control sample times (m,); q: q after each plant step (m, substeps, n); x1d_at(tps):
+    desired positions (len(tps), n). One vectorised pass over the whole run (the same
+    arithmetic as a check after each period); a period with a NaN margin does not count
+    toward the min margin.
+    """
+    m, sub, n = q.shape
+    if m == 0:
+        return 0, None, math.inf
+    tps = (ts[:m, None] + sub_offsets[None, :]).reshape(-1)
+    lo, up = constraint.bounds_many(tps)
+    e1s = q.reshape(-1, n) - x1d_at(tps)
+    margins = np.minimum(e1s - lo, up - e1s).min(axis=1)
+    per_period = margins.reshape(m, sub).min(axis=1)
+    finite = per_period[~np.isnan(per_period)]
+    min_margin = min(math.inf, float(finite.min())) if finite.size else math.inf
+    bad = ~(margins > 0.0)
+    violations = int(bad.sum())
+    first = float(tps[int(np.argmax(bad))]) if violations else None
+    return violations, first, min_margin
 
 
 def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_control=1e-3,
@@ -123,11 +144,16 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
     ts = t0 + dt_control * np.arange(n_steps)
     notify = getattr(controller, 'applied', None)  # the held command, for a predictor
     all_fired = np.ones(n, dtype=bool)
-    state = {'k': 0, 'diverged': None}
+    state = [0, None]   # control sample k, time of divergence
+    r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u = (rec[k] for k in
+                                                ('x1', 'x2', 'e1', 'e2', 'z1', 'tau', 'u'))
+    r_kc, r_rho, r_sigma = scal['kc'], scal['rho'], scal['sigma']
+    nan = math.nan
+    isfinite = math.isfinite
 
     def update(t, measured):
         """Return the held command u: controller and trigger on the (delayed) measured state."""
-        k = state['k']
+        k = state[0]
         ref = reference_fn(t)
         st = controller.step(t, measured.q, measured.dq, ref)
         tau = np.asarray(st.tau, dtype=float)
@@ -139,59 +165,52 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
         if notify is not None:
             notify(u)
         now = loop.current
-        rec['x1'][k] = now.q
-        rec['x2'][k] = now.dq
-        rec['e1'][k] = _attr(st, 'e1', now.q - ref.x1d)
-        rec['e2'][k] = _attr(st, 'e2', now.dq - ref.dx1d)
-        rec['z1'][k] = _attr(st, 'z1', np.nan)
-        rec['tau'][k] = tau
-        rec['u'][k] = u
+        r_x1[k] = now.q
+        r_x2[k] = now.dq
+        e1 = getattr(st, 'e1', None)
+        r_e1[k] = now.q - ref.x1d if e1 is None else e1
+        e2 = getattr(st, 'e2', None)
+        r_e2[k] = now.dq - ref.dx1d if e2 is None else e2
+        r_z1[k] = getattr(st, 'z1', nan)
+        r_tau[k] = tau
+        r_u[k] = u
         fired_rec[k] = fired
-        for name in ('kc', 'rho', 'sigma'):
-            scal[name][k] = _attr(st, name, np.nan)
+        r_kc[k] = getattr(st, 'kc', nan)
+        r_rho[k] = getattr(st, 'rho', nan)
+        r_sigma[k] = getattr(st, 'sigma', nan)
         if on_step is not None:
             on_step(k, t, st, u)
-        umax = float(np.abs(u).max())
-        if not (math.isfinite(umax) and math.isfinite(float(tau.sum()))) or umax > torque_abort:
-            state['diverged'] = float(t)
+        ul = u.tolist()
+        if not (all(map(isfinite, ul)) and isfinite(sum(tau.tolist()))) or max(
+                map(abs, ul)) > torque_abort:
+            state[1] = float(t)
             return STOP
         return u
 
     loop = ClosedLoop(hardware, update, dt_control, feedback_delay=feedback_delay_steps,
                       prefill=True)
-    violations = 0
-    first_violation = None
-    min_margin = math.inf
-    last = n_steps
+    last = checked = n_steps
     dtp = plant.dt
-    qbuf = loop.q_sub
-    sub_offsets = dtp * np.arange(1, loop.substeps + 1)
-    for k in range(n_steps):
-        t = ts[k]
-        state['k'] = k
-        if not loop.step(t):
-            last = k + 1
+    q_all = np.empty((n_steps, loop.substeps, n))   # q after every plant step, for the check
+    step = loop.step
+    for k, t in enumerate(ts.tolist()):
+        state[0] = k
+        if not step(t, q_all[k]):
+            last = checked = k
+            last += 1
             break
-        if constraint is not None:
-            tps = t + sub_offsets
-            x1d = x1d_fn(tps) if x1d_fn is not None else np.array(
-                [reference_fn(tp).x1d for tp in tps])
-            lo, up = constraint.bounds_many(tps)
-            e1s = qbuf - x1d
-            margins = np.minimum(e1s - lo, up - e1s).min(axis=1)
-            mm = float(margins.min())
-            if mm < min_margin:
-                min_margin = mm
-            if not mm > 0.0:
-                bad = ~(margins > 0.0)
-                violations += int(bad.sum())
-                if first_violation is None:
-                    first_violation = float(tps[int(np.argmax(bad))])
-        if not math.isfinite(float(plant.q.sum() + plant.v.sum())):
-            state['diverged'] = float(plant.t)
-            last = k + 1
+        q = plant.q.tolist()
+        if not isfinite(sum(q) + sum(plant.v.tolist())):
+            state[1] = float(plant.t)
+            last = checked = k + 1
             break
-    diverged = state['diverged']
+    diverged = state[1]
+    violations, first_violation, min_margin = 0, None, math.inf
+    if constraint is not None:
+        x1d_at = x1d_fn if x1d_fn is not None else (
+            lambda tps: np.array([reference_fn(tp).x1d for tp in tps]))
+        violations, first_violation, min_margin = _check_constraint(
+            constraint, x1d_at, ts, dtp * np.arange(1, loop.substeps + 1), q_all[:checked])
     cut = slice(0, last)
     if constraint is not None and last > 0:
         rec['delta_kc'][:last] = constraint.delta_many(ts[:last])

@@ -6,11 +6,16 @@ Per channel j the held command u_j is replaced by tau_j(t) when
 |tau_j - u_j| < beta_j |u_j| + gamma_j at every evaluated instant (eq. 11).
 """
 
+from typing import Tuple
+
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 
 __all__ = ['EventTrigger']
+
+_NONE_FIRED = np.zeros(0, dtype=bool)  # marker: no channel fired (a fresh array is returned)
 
 
 class EventTrigger:
@@ -44,6 +49,10 @@ class EventTrigger:
             self.gamma = np.broadcast_to(self._gamma0, (self.n,)).copy()
         except ValueError:
             raise ConfigError(f'beta/gamma do not fit {self.n} channels') from None
+        self._beta_l, self._gamma_l = self.beta.tolist(), self.gamma.tolist()
+        # The plain eq. (10) rule runs on floats; a subclass with its own rule keeps NumPy.
+        self._static = (type(self)._fires is EventTrigger._fires
+                        and type(self)._held is EventTrigger._held and not self.refresh_all)
 
     def reset(self):
         """Forget the held command and the event history."""
@@ -54,7 +63,7 @@ class EventTrigger:
         self.samples = 0
         self.any_events = 0
 
-    def update(self, t, tau):
+    def update(self, t: float, tau: npt.ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
         """Offer tau (N m) at time t (s); return (u held, fired bool array)."""
         tau = np.asarray(tau, dtype=float)
         if not self._sized:
@@ -65,20 +74,35 @@ class EventTrigger:
         if not self._started:
             fired = np.ones(self.n, dtype=bool)
             self._started = True
+        elif self._static:
+            fired = self._fires_scalar(tau.tolist())
         else:
             fired = self._fires(t, tau)
             if self.refresh_all and fired.any():
                 fired[:] = True  # one message carries every channel: refresh them all
-        if fired.any():
-            self.any_events += 1
-            u = self.u.copy()
-            u[fired] = tau[fired]  # eq. (9): u_j = tau_j(t_k)
-            self.u = u
-            self.counts += fired
-            for j in np.flatnonzero(fired):
-                self.event_times[j].append(float(t))
+        if fired is not _NONE_FIRED:
+            fl = fired.tolist()
+            if any(fl):
+                self.any_events += 1
+                u = self.u.copy()
+                u[fired] = tau[fired]  # eq. (9): u_j = tau_j(t_k)
+                self.u = u
+                counts, event_times = self.counts, self.event_times
+                t = float(t)
+                for j, f in enumerate(fl):
+                    if f:
+                        counts[j] += 1
+                        event_times[j].append(t)
+        else:
+            fired = np.zeros(self.n, dtype=bool)
         self._held(t, tau)
         return self.u, fired
+
+    def _fires_scalar(self, tau):
+        """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); list tau (N m)."""
+        fl = [beta * abs(u) + gamma - abs(tj - u) <= 0.0
+              for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
+        return np.array(fl) if any(fl) else _NONE_FIRED
 
     def margin(self, tau):
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
