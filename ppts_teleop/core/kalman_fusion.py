@@ -56,7 +56,9 @@ __all__ = ['SIDES', 'FusionConfig', 'HandFusion']
 #: The two hands, in a fixed order.
 SIDES = ('left', 'right')
 
-_I3 = np.eye(3)
+_I6 = np.eye(6)
+# flat indices of Q's diagonals: position block, the two cross blocks, velocity block
+_Q_INDEX = np.array([0, 7, 14, 3, 10, 17, 18, 25, 32, 21, 28, 35])
 # Longest time step (s) one sample may weigh in the relative-offset average (a 50 Hz sample).
 _MAX_LEARN_STEP_S = 0.02
 _COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order')
@@ -122,6 +124,7 @@ class HandFusion:
     def __init__(self, config: FusionConfig):
         self.config = config
         self._r = {'left': config.noise_left, 'right': config.noise_right}
+        self._R = {side: r ** 2 * np.eye(3) for side, r in self._r.items()}   # R per hand
         self._offset = {'left': np.array(config.offset_left),
                         'right': np.array(config.offset_right)}
         self.counters = {side: dict.fromkeys(_COUNTERS, 0) for side in SIDES}
@@ -141,8 +144,8 @@ class HandFusion:
     # ----------------------------------------------------------------------------- model
     @staticmethod
     def _F(dt: float) -> Vector:
-        F = np.eye(6)
-        F[0:3, 3:6] = dt * np.eye(3)                                 # p' = p + dt v
+        F = _I6.copy()
+        F[0, 3] = F[1, 4] = F[2, 5] = dt                             # p' = p + dt v
         return F
 
     def _Q(self, dt: float) -> Vector:
@@ -150,10 +153,9 @@ class HandFusion:
         # Q_continuous_white_noise(dim=2, dt, q, block_size=3, order_by_dim=False), written out
         # because it is built for every sample (a test checks they agree).
         q = self.config.accel_psd
-        Q = np.empty((6, 6))
-        Q[0:3, 0:3] = (q * dt ** 3 / 3.0) * _I3
-        Q[0:3, 3:6] = Q[3:6, 0:3] = (q * dt ** 2 / 2.0) * _I3
-        Q[3:6, 3:6] = (q * dt) * _I3
+        a, b, c = q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt
+        Q = np.zeros((6, 6))
+        Q.flat[_Q_INDEX] = (a, a, a, b, b, b, b, b, b, c, c, c)
         return Q
 
     def _start(self, stamp: float, z: Vector) -> None:
@@ -178,7 +180,8 @@ class HandFusion:
             raise DomainError(f'side must be one of {SIDES}, got {side!r}')
         counts = self.counters[side]
         z = np.asarray(position, dtype=float).reshape(-1)
-        if z.shape != (3,) or not np.all(np.isfinite(z)) or not math.isfinite(stamp_s):
+        if z.shape != (3,) or not all(map(math.isfinite, z.tolist())) or not math.isfinite(
+                stamp_s):
             counts['dropped_nonfinite'] += 1
             return False
         stamp = float(stamp_s)
@@ -223,8 +226,7 @@ class HandFusion:
         if learn:
             self._learn_offset(side, stamp, z)
         zc = self._corrected(side, z)
-        R = self._r[side] ** 2 * np.eye(3)
-        kf.update(zc.reshape(3, 1), R=R)                             # y = z - H x;
+        kf.update(zc.reshape(3, 1), R=self._R[side])                             # y = z - H x;
         # S = H P H' + R; K = P H' S^-1; x = x + K y; P = (I - K H) P
         self._commit(side, stamp, z, replay=not learn, history_entry=snapshot)
 

@@ -48,6 +48,21 @@ def controller_dict(p):
     return d
 
 
+def _floats(x, n=None):
+    """Return the values of ``x`` as a list of floats (a scalar repeated ``n`` times)."""
+    if isinstance(x, list):
+        return x
+    values = x.tolist() if isinstance(x, np.ndarray) else np.asarray(x, dtype=float).tolist()
+    if not isinstance(values, list):
+        return [values] * (1 if n is None else n)
+    return values
+
+
+def _norm(values):
+    """Euclidean norm of a list of floats (NaN when one is NaN)."""
+    return math.sqrt(sum(v * v for v in values))
+
+
 class RunStats:
     """Counters and the figures of merit of a run."""
 
@@ -73,16 +88,18 @@ class RunStats:
 
     def record(self, t, e1, e2, z1, kc, lower, upper):
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
-        if np.any(e1 <= lower) or np.any(e1 >= upper):
+        e1 = _floats(e1)
+        lower, upper = _floats(lower, len(e1)), _floats(upper, len(e1))
+        if any(e <= lo or e >= up for e, lo, up in zip(e1, lower, upper)):
             self.constraint_violations += 1
-        nz1 = float(np.linalg.norm(z1))
+        nz1 = _norm(_floats(z1))
         if nz1 >= kc:
             self.barrier_violations += 1
         if t >= self.T:
             self.samples_after_T += 1
             self.z1_max_after_T = max(self.z1_max_after_T, nz1)
-            self.e1_max_after_T = max(self.e1_max_after_T, float(np.linalg.norm(e1)))
-            self.e2_max_after_T = max(self.e2_max_after_T, float(np.linalg.norm(e2)))
+            self.e1_max_after_T = max(self.e1_max_after_T, _norm(e1))
+            self.e2_max_after_T = max(self.e2_max_after_T, _norm(_floats(e2)))
 
     @staticmethod
     def percentile(values, q):
@@ -120,7 +137,7 @@ class Tick:
     @property
     def publish(self):
         """Tell whether an effort command is to be sent (some joint's trigger fired)."""
-        return self.fired is not None and bool(self.fired.any())
+        return self.fired is not None and any(self.fired.tolist())
 
 
 class RemoteLoop:
@@ -188,15 +205,16 @@ class RemoteLoop:
         """
         x1 = np.asarray(x1, dtype=float).reshape(-1)
         x2 = np.asarray(x2, dtype=float).reshape(-1)
-        finite = np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))
-        if x1.size != 2 or x2.size != 2 or not finite:
+        if x1.size != 2 or x2.size != 2 or not all(map(math.isfinite,
+                                                      x1.tolist() + x2.tolist())):
             self.stats.feedback_rejected += 1
             return False
         self.x1, self.x2 = x1, x2
         self.feedback_stamp = stamp
         effort = None if effort is None else np.asarray(effort, dtype=float).reshape(-1)
         self.feedback_effort = (effort if effort is not None and effort.size == 2
-                                and np.all(np.isfinite(effort)) else self.trigger.u.copy())
+                                and all(map(math.isfinite, effort.tolist()))
+                                else self.trigger.u.copy())
         self.watchdog.feedback(now)
         return True
 
@@ -239,7 +257,7 @@ class RemoteLoop:
                                             self.reference.t, self.sent)
         step = self.controller.step(t, x1, x2, ref)
         self.stats.control_periods += 1
-        self.ref_history.append((self.reference.t, ref.x1d, ref.dx1d))
+        self.ref_history.append((self.reference.t, ref.x1d.tolist(), ref.dx1d.tolist()))
         u, fired = self.trigger.update(t, step.tau)
         self.controller.applied(u)
         tick.step, tick.u, tick.fired = step, u, fired
@@ -266,15 +284,18 @@ class RemoteLoop:
         while k > 0 and hist[k][0] > s:
             k -= 1
         tk, x1d, dx1d = hist[k]
-        x1d = x1d + dx1d * (s - tk)  # the reference at s, first order (s - tk < 1 period)
         ts = s - self.t_start
         if ts < 0.0:
             return
-        lower, upper = self.controller.bt.bounds(ts)
-        e1 = self.x1 - x1d
-        z1 = self.controller.bt.z1(ts, e1)
-        self.stats.record(ts, e1, self.x2 - dx1d, z1, self.controller.bt.kc(ts),
-                          np.asarray(lower), np.asarray(upper))
+        h = s - tk
+        x1d = [r + dr * h for r, dr in zip(x1d, dx1d)]  # the reference at s, first order
+        bt = self.controller.bt   # the kc / delta_kc form (PracticalConfig.constraint)
+        kc = bt.kc(ts)
+        delta = bt.delta_kc(ts).tolist()
+        e1 = [x - r for x, r in zip(self.x1.tolist(), x1d)]
+        self.stats.record(ts, e1, [x - dr for x, dr in zip(self.x2.tolist(), dx1d)],
+                          [e + d for e, d in zip(e1, delta)], kc,            # z1 = e1 + delta_kc
+                          [-kc - d for d in delta], [kc - d for d in delta])  # bounds on e1
 
     def inter_event(self, t, fired):
         """Inter-event times (s) of the joints that fired at ``t`` (NaN for the others)."""

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
@@ -25,29 +26,55 @@ __all__ = ['JointReading', 'SeededDisturbance', 'SimHardware']
 
 
 class SeededDisturbance:
-    """f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals."""
+    """
+    f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals.
 
-    def __init__(self, amplitude, frequency, noise_std, seed, hold=1e-3):
+    n_k is the k-th draw of the seeded generator for the hold interval k = floor(t / hold), a
+    function of the seed and k alone (drawn in blocks, in order), whatever order f is queried in.
+    """
+
+    _BLOCK = 4096   # hold intervals drawn at a time
+
+    def __init__(self, amplitude: npt.ArrayLike, frequency: npt.ArrayLike, noise_std: float,
+                 seed: int, hold: float = 1e-3):
         """Amplitude A (N m), frequency w (rad/s), noise std (N m), seed, hold (s)."""
         self.amplitude = np.asarray(amplitude, dtype=float)
         self.frequency = np.asarray(frequency, dtype=float)
         self.noise_std = float(noise_std)
         self.hold = hold
         self._rng = np.random.default_rng(seed)
-        self._k = -1
-        self._noise = np.zeros(self.amplitude.size)
+        self._table = np.zeros((0, self.amplitude.size))
+        if self.amplitude.shape == (2,) and self.frequency.shape == (2,):
+            self.sinusoid_noise = self._sinusoid_noise   # the plant kernel's form (2 joints)
 
-    def active(self):
+    def active(self) -> bool:
         """Return True when the disturbance is not identically zero."""
         return bool(np.any(self.amplitude != 0.0) or self.noise_std > 0.0)
 
-    def __call__(self, t):
+    def _noise(self, k: int) -> np.ndarray:
+        """Return the table of n_k with at least k + 1 rows."""
+        table = self._table
+        if k >= len(table):
+            rows = max(self._BLOCK, k + 1 - len(table))
+            more = (self._rng.normal(0.0, self.noise_std, (rows, self.amplitude.size))
+                    if self.noise_std > 0.0 else np.zeros((rows, self.amplitude.size)))
+            table = self._table = np.vstack([table, more])
+        return table
+
+    def __call__(self, t: float) -> np.ndarray:
         """Disturbance torque (N m) at plant time t (s)."""
-        k = int(math.floor(t / self.hold))
-        if self.noise_std > 0.0 and k != self._k:
-            self._noise = self._rng.normal(0.0, self.noise_std, self.amplitude.size)
-            self._k = k
-        return self.amplitude * np.sin(self.frequency * t) + self._noise
+        k = max(0, int(math.floor(t / self.hold)))
+        return self.amplitude * np.sin(self.frequency * t) + self._noise(k)[k]
+
+    def _sinusoid_noise(self, t_end: float):
+        """
+        Return (amplitude, frequency, hold, noise table) of f up to t_end (s), for the kernel.
+
+        f_j(t) = amplitude_j sin(frequency_j t) + table[k, j] with k = int(t / hold + 1e-9)
+        (the plant evaluates f at step midpoints, never within 1e-9 of a hold boundary).
+        """
+        k = int(t_end / self.hold + 1e-9) + 1
+        return self.amplitude, self.frequency, self.hold, self._noise(k)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.errors import ConfigError
@@ -62,6 +63,20 @@ class ReplayResult:
         return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
 
 
+_ROWS = ('q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')   # per period, 2 joints
+
+
+def _tool_positions(scara, qs):
+    """Planar tool positions (m), one row per joint position row of ``qs`` (rad), as Scara.fk."""
+    out = np.zeros((len(qs), 2))
+    model, data, frame = scara.model, scara.data, scara.tool_id
+    forward = pin.framesForwardKinematics
+    for k, q in enumerate(qs):
+        forward(model, data, q)
+        out[k] = data.oMf[frame].translation[:2]
+    return out
+
+
 class TeleopPipeline:
     """
     Master, relay, remote and plant parameter dicts (as the nodes' params files give them).
@@ -83,7 +98,8 @@ class TeleopPipeline:
         self._k_sample = 0
         self._base = 0.0
         self._next_master = self.master.period
-        self._rows = None
+        self._t_rows = self._row_arrays = None
+        self._n_rows = 0
         self._events = None
 
     def _update(self, now, reading):
@@ -110,15 +126,16 @@ class TeleopPipeline:
         if tick.publish:
             command = np.array(tick.u, dtype=float)
             self._events[0].append(tick.t)
-            self._events[1].append(command.copy())
+            self._events[1].append(command)   # a new array: kept as sent
         if tick.step is not None:
-            step = tick.step
+            step, k = tick.step, self._n_rows
             u = command if command is not None else self.hardware.command
-            for key, value in (('t', tick.t), ('q', remote.x1), ('v', remote.x2),
-                               ('x1d', tick.ref.x1d), ('e1', step.e1), ('e2', step.e2),
-                               ('z1', step.z1), ('lower', step.lower),
-                               ('upper', step.upper), ('u', u)):
-                self._rows[key].append(np.array(value, dtype=float))
+            self._t_rows[k] = tick.t
+            row = self._row_arrays
+            for out, value in zip(row, (remote.x1, remote.x2, tick.ref.x1d, step.e1, step.e2,
+                                        step.z1, step.lower, step.upper, u)):
+                out[k] = value
+            self._n_rows = k + 1
         return command
 
     def run(self, samples, t_end=None):
@@ -134,17 +151,20 @@ class TeleopPipeline:
         self._samples, self._k_sample, self._base = samples, 0, samples[0].arrival
         if t_end is None:
             t_end = samples[-1].arrival - self._base + self.relay.delay + 1.0
-        self._rows = {k: [] for k in
-                      ('t', 'q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')}
-        self._events = ([], [])
         n_steps = int(math.floor(t_end / self.dt + 1e-9))
+        self._t_rows = np.empty(n_steps)
+        self._row_arrays = [np.empty((n_steps, 2)) for _ in _ROWS]
+        self._n_rows = 0
+        self._events = ([], [])
+        step = self.loop.step
+        dt = self.dt
         for k in range(1, n_steps + 1):
-            self.loop.step(k * self.dt)
-        arrays = {k: np.array(v) for k, v in self._rows.items()}
-        fk = self.remote.scara.fk
-        tool = np.array([fk(q) for q in arrays['q']]) if len(arrays['q']) else np.zeros((0, 2))
-        tool_d = (np.array([fk(q) for q in arrays['x1d']]) if len(arrays['x1d'])
-                  else np.zeros((0, 2)))
+            step(k * dt)
+        m = self._n_rows
+        arrays = {'t': self._t_rows[:m]}
+        arrays.update((name, rows[:m]) for name, rows in zip(_ROWS, self._row_arrays))
+        tool = _tool_positions(self.remote.scara, arrays['q'])
+        tool_d = _tool_positions(self.remote.scara, arrays['x1d'])
         event_t, event_u = self._events
         return ReplayResult(event_t=np.array(event_t), event_u=np.array(event_u).reshape(-1, 2),
                             tool=tool, tool_desired=tool_d, summary=self.remote.summary(),

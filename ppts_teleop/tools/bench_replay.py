@@ -42,15 +42,14 @@ def _replay(samples, params, compiled, clock=None):
         pipeline = TeleopPipeline(*params)
     if clock is not None:
         remote = pipeline.remote
-        for owner, attr, name in ((pipeline.plant, 'step', 'plant'),
-                                  (pipeline.plant, 'run', 'plant_run'),
+        for owner, attr, name in ((pipeline.hardware.plant, 'run', 'plant'),
                                   (remote, 'control', 'remote_control'),
                                   (remote.controller, 'step', 'controller'),
                                   (remote.predictor, 'predict', 'predictor'),
                                   (remote.reference, 'step', 'reference'),
                                   (remote, 'on_feedback', 'remote_on_feedback'),
                                   (remote, 'on_pose', 'remote_on_pose'),
-                                  (pipeline.fusion, 'add', 'fusion')):
+                                  (pipeline.master.fusion, 'add', 'fusion')):
             clock.wrap(owner, attr, name)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     result = pipeline.run(samples)
@@ -77,7 +76,7 @@ def run(bag=BAG, repeats=2):
     inside = clock.seconds
     for key, seconds in inside.items():
         figures[f'replay_share_{key}'] = round(seconds / wall, 3)
-    outer = inside['plant'] + inside['plant_run'] + inside['remote_control'] + sum(
+    outer = inside['plant'] + inside['remote_control'] + sum(
         inside[k] for k in ('remote_on_feedback', 'remote_on_pose', 'fusion'))
     figures['replay_share_pipeline_loop'] = round(1.0 - outer / wall, 3)
     return figures
