@@ -21,9 +21,11 @@ the deterministic replay and the composed remote.
 from collections import deque
 import math
 
+from typing import Any, Callable, Deque, List, Optional
+
 import numpy as np
 
-from ppts_teleop.core.sim_hardware import check_substeps
+from ppts_teleop.core.sim_hardware import check_substeps, JointReading, SimHardware
 
 __all__ = ['ClosedLoop', 'STOP']
 
@@ -40,8 +42,10 @@ class ClosedLoop:
     ones are due (else None).
     """
 
-    def __init__(self, hardware, update, period, feedback_delay=0, prefill=False,
-                 max_backlog=math.inf):
+    def __init__(self, hardware: SimHardware,
+                 update: Callable[[float, Optional[JointReading]], Any], period: float,
+                 feedback_delay: int = 0, prefill: bool = False,
+                 max_backlog: float = math.inf):
         """Set up the loop (see the class docstring)."""
         if feedback_delay < 0:
             raise ValueError('feedback_delay must be >= 0')
@@ -54,27 +58,28 @@ class ClosedLoop:
         self.prefill = prefill
         self.max_backlog = float(max_backlog)
         self.clock_offset = 0.0          # hardware clock minus loop clock (s), run_until
-        self.observers = []              # observer(reading) after each run_until that ran
-        self.current = None              # the newest reading (undelayed)
-        self._fed = deque()
-        self.next_slot = None            # time (s) of the next period of run_until
+        # observer(reading) after each run_until that ran
+        self.observers: List[Callable[[Optional[JointReading]], Any]] = []
+        self.current: Optional[JointReading] = None              # the newest reading (undelayed)
+        self._fed: Deque[JointReading] = deque()
+        self.next_slot: Optional[float] = None   # time (s) of the next period of run_until
         self.late_periods = 0            # periods run a period or more behind the clock
         self.dropped_periods = 0         # periods dropped beyond max_backlog
 
-    def step(self, now, q_out=None):
+    def step(self, now: float, q_out: Optional[np.ndarray] = None) -> bool:
         """
         Run one control period at ``now`` (s); False when update returned STOP.
 
         q after every plant step goes to ``q_out`` (substeps, nq) when given, else to q_sub.
         """
         hw = self.hardware
-        reading = hw.read()
-        self.current = reading
+        current = self.current = hw.read()
+        reading: Optional[JointReading] = current
         if self.feedback_delay:
             fed = self._fed
             if self.prefill and not fed:
-                fed.extend([reading] * self.feedback_delay)
-            fed.append(reading)
+                fed.extend([current] * self.feedback_delay)
+            fed.append(current)
             reading = fed.popleft() if len(fed) > self.feedback_delay else None
         command = self.update(now, reading)
         if command is STOP:
@@ -84,7 +89,7 @@ class ClosedLoop:
         hw.advance_steps(self.substeps, self.q_sub if q_out is None else q_out)
         return True
 
-    def run_until(self, now):
+    def run_until(self, now: float) -> int:
         """
         Run every period due by clock time ``now`` (s); return how many ran.
 

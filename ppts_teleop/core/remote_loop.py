@@ -14,7 +14,7 @@ from collections import deque
 from dataclasses import dataclass
 import json
 import math
-from typing import Optional
+from typing import Deque, Optional
 
 import numpy as np
 
@@ -82,9 +82,9 @@ class RunStats:
         self.e1_max_after_T = 0.0
         self.e2_max_after_T = 0.0
         self.samples_after_T = 0
-        self.latency = deque(maxlen=window)
-        self.periods = deque(maxlen=window)
-        self.feedback_age = deque(maxlen=window)
+        self.latency: Deque[float] = deque(maxlen=window)
+        self.periods: Deque[float] = deque(maxlen=window)
+        self.feedback_age: Deque[float] = deque(maxlen=window)
 
     def record(self, t, e1, e2, z1, kc, lower, upper):
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
@@ -205,8 +205,8 @@ class RemoteLoop:
         """
         x1 = np.asarray(x1, dtype=float).reshape(-1)
         x2 = np.asarray(x2, dtype=float).reshape(-1)
-        if x1.size != 2 or x2.size != 2 or not all(map(math.isfinite,
-                                                      x1.tolist() + x2.tolist())):
+        finite = all(map(math.isfinite, x1.tolist() + x2.tolist()))
+        if x1.size != 2 or x2.size != 2 or not finite:
             self.stats.feedback_rejected += 1
             return False
         self.x1, self.x2 = x1, x2
@@ -284,7 +284,10 @@ class RemoteLoop:
         while k > 0 and hist[k][0] > s:
             k -= 1
         tk, x1d, dx1d = hist[k]
-        ts = s - self.t_start
+        x1, x2, t_start = self.x1, self.x2, self.t_start
+        if x1 is None or x2 is None or t_start is None:
+            return
+        ts = s - t_start
         if ts < 0.0:
             return
         h = s - tk
@@ -292,8 +295,8 @@ class RemoteLoop:
         bt = self.controller.bt   # the kc / delta_kc form (PracticalConfig.constraint)
         kc = bt.kc(ts)
         delta = bt.delta_kc(ts).tolist()
-        e1 = [x - r for x, r in zip(self.x1.tolist(), x1d)]
-        self.stats.record(ts, e1, [x - dr for x, dr in zip(self.x2.tolist(), dx1d)],
+        e1 = [x - r for x, r in zip(x1.tolist(), x1d)]
+        self.stats.record(ts, e1, [x - dr for x, dr in zip(x2.tolist(), dx1d)],
                           [e + d for e, d in zip(e1, delta)], kc,            # z1 = e1 + delta_kc
                           [-kc - d for d in delta], [kc - d for d in delta])  # bounds on e1
 

@@ -15,6 +15,7 @@ the first :meth:`~SimHardware.advance` when not given).
 from collections import deque
 from dataclasses import dataclass
 import math
+from typing import Deque, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -66,7 +67,7 @@ class SeededDisturbance:
         k = max(0, int(math.floor(t / self.hold)))
         return self.amplitude * np.sin(self.frequency * t) + self._noise(k)[k]
 
-    def _sinusoid_noise(self, t_end: float):
+    def _sinusoid_noise(self, t_end: float) -> Tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """
         Return (amplitude, frequency, hold, noise table) of f up to t_end (s), for the kernel.
 
@@ -100,7 +101,8 @@ class SimHardware:
     max_catch_up: largest time (s) one advance integrates; older backlog is dropped (counted).
     """
 
-    def __init__(self, plant, origin=None, max_catch_up=math.inf):
+    def __init__(self, plant: Plant, origin: Optional[float] = None,
+                 max_catch_up: float = math.inf):
         """Wrap ``plant`` (see the class docstring)."""
         self.plant = plant
         self.nq = plant.nq
@@ -108,13 +110,14 @@ class SimHardware:
         self.origin = None if origin is None else float(origin)
         self.max_catch_up = float(max_catch_up)
         self.command = np.zeros(self.nq)   # held command (N m), as written
-        self.pending = deque()             # (caller time s, command) not yet applied
+        # (caller time s, command) not yet applied
+        self.pending: Deque[Tuple[float, np.ndarray]] = deque()
         limit = plant.effort_limit
         self._limit = None if limit is None else np.asarray(limit, dtype=float)
         self._limit_min = math.inf if limit is None else float(np.min(limit))
         self._limit_l = (None if self._limit is None
                          else np.broadcast_to(self._limit, (self.nq,)).tolist())
-        self._effort_of = None             # the command self._effort was clipped from
+        self._effort_of: Optional[np.ndarray] = None   # the command _effort was clipped from
         self._effort = self.command
         self.stats = {'commands_received': 0, 'commands_rejected': 0, 'saturated_commands': 0,
                       'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
@@ -135,12 +138,12 @@ class SimHardware:
         return cls(plant, origin=origin, max_catch_up=p.get('max_catch_up', math.inf))
 
     @property
-    def t(self):
+    def t(self) -> float:
         """Plant time (s) on the caller's clock (NaN before the origin is known)."""
         return math.nan if self.origin is None else self.origin + self.plant.t
 
     # ------------------------------------------------------------------------- write
-    def write(self, effort, at=None):
+    def write(self, effort: npt.ArrayLike, at: Optional[float] = None) -> bool:
         """
         Hold the torque ``effort`` (N m) from caller time ``at`` on (None: at once).
 
@@ -154,7 +157,7 @@ class SimHardware:
             return False
         self.stats['commands_received'] += 1
         if max(map(abs, values)) > self._limit_min and any(
-                abs(v) > lim for v, lim in zip(values, self._limit_l)):
+                abs(v) > lim for v, lim in zip(values, self._limit_l or ())):
             self.stats['saturated_commands'] += 1
         if at is None:
             self.pending.clear()
@@ -164,11 +167,11 @@ class SimHardware:
         return True
 
     # ------------------------------------------------------------------------- advance
-    def align(self, now):
+    def align(self, now: float) -> None:
         """Make plant time now correspond to caller time ``now`` (s): the first tick or a jump."""
         self.origin = now - self.plant.t
 
-    def advance(self, now, q_out=None):
+    def advance(self, now: float, q_out: Optional[np.ndarray] = None) -> int:
         """
         Integrate up to caller time ``now`` (s) in plant steps; return the number of steps.
 
@@ -179,6 +182,7 @@ class SimHardware:
         plant = self.plant
         if self.origin is None or now < self.origin + plant.t - 1.0:
             self.align(now)
+        assert self.origin is not None
         behind = now - (self.origin + plant.t)
         if behind > self.max_catch_up:
             self.stats['late_ticks'] += 1
@@ -193,7 +197,7 @@ class SimHardware:
             self.command = pending.popleft()[1]
         return steps
 
-    def advance_steps(self, steps, q_out=None):
+    def advance_steps(self, steps: int, q_out: Optional[np.ndarray] = None) -> None:
         """Integrate ``steps`` plant steps holding the command; q after each into ``q_out``."""
         if self.pending:
             if self.origin is None:
@@ -206,6 +210,7 @@ class SimHardware:
     def _integrate(self, steps, q_out):
         """Run ``steps`` steps, switching to each pending command at the step of its time."""
         plant, pending = self.plant, self.pending
+        assert self.origin is not None, 'integrated before the origin is known'
         done = 0
         while done < steps:
             t_step = self.origin + plant.t
@@ -221,7 +226,7 @@ class SimHardware:
         self.stats['plant_steps'] += steps
 
     # ------------------------------------------------------------------------- read
-    def read(self):
+    def read(self) -> 'JointReading':
         """Return the joint state as a :class:`JointReading` (arrays are not modified later)."""
         plant = self.plant
         command = self.command
@@ -233,7 +238,7 @@ class SimHardware:
         return JointReading(self.t, plant.q, plant.v, effort)
 
 
-def check_substeps(period, dt):
+def check_substeps(period: float, dt: float) -> int:
     """Return period / dt (an integer >= 1), or raise ConfigError when it is not one."""
     n = int(round(period / dt))
     if n < 1 or abs(n * dt - period) > 1e-9 * period:

@@ -12,11 +12,18 @@ sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 from dataclasses import dataclass, field
 import math
 
+from typing import Any, Callable, List, Optional, Union
+
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.closed_loop import ClosedLoop, STOP
+from ppts_teleop.core.constraints import BiasTransformation
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.plant import Plant
+from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.sim_hardware import check_substeps, SimHardware
+from ppts_teleop.core.trigger_static import EventTrigger
 
 __all__ = ['SimResult', 'simulate']
 
@@ -50,31 +57,31 @@ class SimResult:
     fired: np.ndarray
     plant_steps: int = 0
     violations: int = 0
-    first_violation_t: float = None
+    first_violation_t: Optional[float] = None
     min_margin: float = math.inf
-    diverged_at: float = None
+    diverged_at: Optional[float] = None
     dt_control: float = 0.0
     dt_plant: float = 0.0
     extra: dict = field(default_factory=dict)
 
-    def index(self, t):
+    def index(self, t: float) -> int:
         """Index of the last record at or before time t (s)."""
-        return int(max(0, np.searchsorted(self.t, t + 1e-12, side='right') - 1))
+        return max(0, int(np.searchsorted(self.t, t + 1e-12, side='right')) - 1)
 
-    def norm(self, name, t):
+    def norm(self, name: str, t: float) -> float:
         """Euclidean norm of the recorded vector ``name`` at time t (s)."""
         return float(np.linalg.norm(getattr(self, name)[self.index(t)]))
 
-    def max_norm_after(self, name, t):
+    def max_norm_after(self, name: str, t: float) -> float:
         """Largest norm of ``name`` over records at times >= t (s)."""
         k = self.index(t)
         return float(np.linalg.norm(getattr(self, name)[k:], axis=1).max())
 
-    def events_share(self):
+    def events_share(self) -> float:
         """Share of controller steps on which at least one channel fired."""
         return float(self.fired.any(axis=1).mean()) if len(self.fired) else 0.0
 
-    def saturation_share(self, limit):
+    def saturation_share(self, limit: npt.ArrayLike) -> float:
         """Share of controller steps with |u_j| >= limit_j (1 - 1e-9) on any channel."""
         lim = np.broadcast_to(np.asarray(limit, dtype=float), self.u.shape[1:])
         return float((np.abs(self.u) >= lim * (1 - 1e-9)).any(axis=1).mean())
@@ -105,9 +112,13 @@ def _check_constraint(constraint, x1d_at, ts, sub_offsets, q):
     return violations, first, min_margin
 
 
-def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_control=1e-3,
-             constraint=None, feedback_delay_steps=0, t0=None, torque_abort=1e9,
-             on_step=None, x1d_fn=None):
+def simulate(controller: Any, plant: Union[Plant, SimHardware],
+             reference_fn: Callable[[float], Reference], trigger: Optional[EventTrigger] = None,
+             t_end: float = 2.0, dt_control: float = 1e-3,
+             constraint: Optional[BiasTransformation] = None, feedback_delay_steps: int = 0,
+             t0: Optional[float] = None, torque_abort: float = 1e9,
+             on_step: Optional[Callable[[int, float, Any, np.ndarray], None]] = None,
+             x1d_fn: Optional[Callable[[np.ndarray], np.ndarray]] = None) -> 'SimResult':
     """
     Run the closed loop from the plant's current state and time to t_end (s).
 
@@ -144,7 +155,7 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
     ts = t0 + dt_control * np.arange(n_steps)
     notify = getattr(controller, 'applied', None)  # the held command, for a predictor
     all_fired = np.ones(n, dtype=bool)
-    state = [0, None]   # control sample k, time of divergence
+    state: List[Any] = [0, None]   # control sample k, time of divergence
     r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u = (rec[k] for k in
                                                 ('x1', 'x2', 'e1', 'e2', 'z1', 'tau', 'u'))
     r_kc, r_rho, r_sigma = scal['kc'], scal['rho'], scal['sigma']
@@ -154,6 +165,8 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
     def update(t, measured):
         """Return the held command u: controller and trigger on the (delayed) measured state."""
         k = state[0]
+        now = loop.current
+        assert measured is not None and now is not None   # prefill: a reading every period
         ref = reference_fn(t)
         st = controller.step(t, measured.q, measured.dq, ref)
         tau = np.asarray(st.tau, dtype=float)
@@ -164,7 +177,6 @@ def simulate(controller, plant, reference_fn, trigger=None, t_end=2.0, dt_contro
             u, fired = tau, all_fired
         if notify is not None:
             notify(u)
-        now = loop.current
         r_x1[k] = now.q
         r_x2[k] = now.dq
         e1 = getattr(st, 'e1', None)

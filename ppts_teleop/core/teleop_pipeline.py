@@ -14,6 +14,7 @@ ClosedLoop`. The same inputs give the same outputs, bit for bit, on one machine.
 """
 from dataclasses import dataclass, field
 import math
+from typing import List, Tuple
 
 import numpy as np
 import pinocchio as pin
@@ -98,9 +99,10 @@ class TeleopPipeline:
         self._k_sample = 0
         self._base = 0.0
         self._next_master = self.master.period
-        self._t_rows = self._row_arrays = None
+        self._t_rows = np.empty(0)                       # per period traces (run)
+        self._row_arrays: List[np.ndarray] = []
         self._n_rows = 0
-        self._events = None
+        self._events: Tuple[List[float], List[np.ndarray]] = ([], [])
 
     def _update(self, now, reading):
         """One control period at ``now``: operator samples, master, link, remote (the update)."""

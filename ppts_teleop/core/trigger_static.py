@@ -6,7 +6,7 @@ Per channel j the held command u_j is replaced by tau_j(t) when
 |tau_j - u_j| < beta_j |u_j| + gamma_j at every evaluated instant (eq. 11).
 """
 
-from typing import Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -29,7 +29,7 @@ class EventTrigger:
 
     refresh_all = False  # eq. (9): only the channels whose condition holds are updated
 
-    def __init__(self, beta, gamma, n=None):
+    def __init__(self, beta: npt.ArrayLike, gamma: npt.ArrayLike, n: Optional[int] = None):
         beta = np.atleast_1d(np.asarray(beta, dtype=float))
         gamma = np.atleast_1d(np.asarray(gamma, dtype=float))
         if np.any(beta < 0) or np.any(gamma < 0) or not (
@@ -54,12 +54,12 @@ class EventTrigger:
         self._static = (type(self)._fires is EventTrigger._fires
                         and type(self)._held is EventTrigger._held and not self.refresh_all)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the held command and the event history."""
         self.u = np.zeros(self.n)
         self._started = False
         self.counts = np.zeros(self.n, dtype=int)
-        self.event_times = [[] for _ in range(self.n)]
+        self.event_times: List[List[float]] = [[] for _ in range(self.n)]
         self.samples = 0
         self.any_events = 0
 
@@ -104,12 +104,12 @@ class EventTrigger:
               for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
         return np.array(fl) if any(fl) else _NONE_FIRED
 
-    def margin(self, tau):
+    def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
         return self.beta * np.abs(self.u) + self.gamma - np.abs(np.asarray(tau) - self.u)
 
     @property
-    def gap_gamma(self):
+    def gap_gamma(self) -> np.ndarray:
         """Return gamma' (N m) of |tau - u| < beta|u| + gamma', kept between events (eq. 11)."""
         return self.gamma
 
@@ -120,7 +120,7 @@ class EventTrigger:
     def _held(self, t, tau):
         """Run after u is updated (the dynamic trigger keeps the margin for its eta here)."""
 
-    def stats(self):
+    def stats(self) -> Dict[str, Any]:
         """Return counts per channel, samples, event share, inter-event times (s)."""
         out = {'counts': self.counts.tolist(), 'samples': self.samples,
                'any_events': self.any_events,
