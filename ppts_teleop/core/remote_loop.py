@@ -60,7 +60,7 @@ def _floats(x, n=None):
 
 def _norm(values):
     """Euclidean norm of a list of floats (NaN when one is NaN)."""
-    return math.sqrt(sum(v * v for v in values))
+    return math.sqrt(sum([v * v for v in values]))
 
 
 class RunStats:
@@ -90,8 +90,10 @@ class RunStats:
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
         e1 = _floats(e1)
         lower, upper = _floats(lower, len(e1)), _floats(upper, len(e1))
-        if any(e <= lo or e >= up for e, lo, up in zip(e1, lower, upper)):
-            self.constraint_violations += 1
+        for e, lo, up in zip(e1, lower, upper):
+            if e <= lo or e >= up:
+                self.constraint_violations += 1
+                break
         nz1 = _norm(_floats(z1))
         if nz1 >= kc:
             self.barrier_violations += 1

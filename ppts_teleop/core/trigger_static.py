@@ -15,7 +15,6 @@ from ppts_teleop.core.errors import ConfigError
 
 __all__ = ['EventTrigger']
 
-_NONE_FIRED = np.zeros(0, dtype=bool)  # marker: no channel fired (a fresh array is returned)
 
 
 class EventTrigger:
@@ -72,37 +71,33 @@ class EventTrigger:
             self.reset()
         self.samples += 1
         if not self._started:
-            fired = np.ones(self.n, dtype=bool)
+            fired = [True] * self.n
             self._started = True
         elif self._static:
             fired = self._fires_scalar(tau.tolist())
         else:
-            fired = self._fires(t, tau)
-            if self.refresh_all and fired.any():
-                fired[:] = True  # one message carries every channel: refresh them all
-        if fired is not _NONE_FIRED:
-            fl = fired.tolist()
-            if any(fl):
-                self.any_events += 1
-                u = self.u.copy()
-                u[fired] = tau[fired]  # eq. (9): u_j = tau_j(t_k)
-                self.u = u
-                counts, event_times = self.counts, self.event_times
-                t = float(t)
-                for j, f in enumerate(fl):
-                    if f:
-                        counts[j] += 1
-                        event_times[j].append(t)
-        else:
-            fired = np.zeros(self.n, dtype=bool)
+            fired_a = self._fires(t, tau)
+            if self.refresh_all and fired_a.any():
+                fired_a[:] = True  # one message carries every channel: refresh them all
+            fired = fired_a.tolist()
+        if True in fired:
+            self.any_events += 1
+            u, tau_l = self.u.tolist(), tau.tolist()
+            counts, event_times = self.counts, self.event_times
+            t_event = float(t)
+            for j, f in enumerate(fired):
+                if f:
+                    u[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
+                    counts[j] += 1
+                    event_times[j].append(t_event)
+            self.u = np.array(u)
         self._held(t, tau)
-        return self.u, fired
+        return self.u, np.array(fired)
 
-    def _fires_scalar(self, tau):
-        """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); list tau (N m)."""
-        fl = [beta * abs(u) + gamma - abs(tj - u) <= 0.0
-              for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
-        return np.array(fl) if any(fl) else _NONE_FIRED
+    def _fires_scalar(self, tau: List[float]) -> List[bool]:
+        """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); tau (N m)."""
+        return [beta * abs(u) + gamma - abs(tj - u) <= 0.0
+                for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
 
     def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
