@@ -16,10 +16,16 @@ once the nodes exist; the process-wide result is the last node's non-default val
 ``cpu_affinity`` (CPU ids, unset = all), ``nice`` (0 = unchanged) and ``realtime_priority``
 (1..99: SCHED_FIFO at that priority, 0 = off). What the system refuses is reported in one
 warning and the node runs on with the default scheduling.
+
+Profiling: with ``PPTS_PROFILE`` = a folder, the spin (every callback) runs under cProfile on
+the spinning thread's CPU time and the statistics go to ``<folder>/<node>-<pid>.prof`` at the
+stop (docs/performance.md).
 """
+import cProfile
 import os
 import signal
 import sys
+import time
 
 from ppts_teleop.core.errors import ConfigError
 
@@ -33,6 +39,7 @@ from rclpy.task import Future
 EXECUTORS = ('events', 'single', 'multi')
 EXECUTOR_ENV = 'PPTS_EXECUTOR'
 SPIN_SLICE = 0.1  # s: longest time between two checks of the stop flag
+PROFILE_ENV = 'PPTS_PROFILE'
 
 __all__ = ['EXECUTORS', 'EXECUTOR_ENV', 'apply_scheduling', 'exit_with', 'make_executor',
            'run_node', 'run_nodes', 'scheduling_params']
@@ -180,8 +187,20 @@ def run_nodes(factories, args=None, multithreaded=False):
         _schedule(nodes)
         stop.raise_on_signal = False
         never = Future()
-        while not stop.requested and context.ok():
-            executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
+        profile_dir = os.environ.get(PROFILE_ENV)
+        # CPU time of the spinning thread (callbacks and the executor; not DDS's own threads)
+        profiler = cProfile.Profile(time.thread_time) if profile_dir else None
+        if profiler is not None:
+            profiler.enable()
+        try:
+            while not stop.requested and context.ok():
+                executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
+        finally:
+            if profiler is not None:
+                profiler.disable()
+                os.makedirs(profile_dir, exist_ok=True)
+                profiler.dump_stats(os.path.join(
+                    profile_dir, f'{nodes[0].get_name()}-{os.getpid()}.prof'))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
