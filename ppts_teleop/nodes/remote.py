@@ -354,7 +354,7 @@ class Remote(Node):
 
 def main(args=None):
     """Run the remote node (``ros2 run ppts_teleop remote``)."""
-    exit_with(run_node(Remote, args=args))
+    exit_with(run_node(Remote, args=args, numerics=True))
 
 
 if __name__ == '__main__':

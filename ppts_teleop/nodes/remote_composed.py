@@ -28,7 +28,7 @@ def main(args=None):
         remote.closed_loop.observers.append(made['sim'].publish_state)
         return remote
 
-    exit_with(run_nodes([make_sim, make_remote], args=args))
+    exit_with(run_nodes([make_sim, make_remote], args=args, numerics=True))
 
 
 if __name__ == '__main__':

@@ -28,6 +28,7 @@ import sys
 import time
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.numerics import compiled_default, warm_up
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -165,9 +166,12 @@ def _schedule(nodes):
         logger.info(f'scheduling: {settings}')
 
 
-def run_nodes(factories, args=None, multithreaded=False):
+def run_nodes(factories, args=None, multithreaded=False, numerics=False):
     """
     Create nodes from ``factories``, spin them in one executor until SIGINT/SIGTERM.
+
+    numerics: load the compiled kernels first (:func:`~ppts_teleop.core.numerics.warm_up`), so
+    that the first control periods do not stall on loading them (about 0.5 s here).
 
     Returns the exit status: 0 after a signal, 2 when a node refuses its parameters (reason
     printed).
@@ -178,6 +182,8 @@ def run_nodes(factories, args=None, multithreaded=False):
     try:
         kind = executor_kind(multithreaded)
         stop.install()
+        if numerics and compiled_default():
+            warm_up()
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         context = rclpy.get_default_context()
         executor = make_executor(kind)
@@ -225,9 +231,9 @@ def run_nodes(factories, args=None, multithreaded=False):
     return 0
 
 
-def run_node(factory, args=None):
+def run_node(factory, args=None, numerics=False):
     """Spin the single node made by ``factory``: see :func:`run_nodes`."""
-    return run_nodes([factory], args=args)
+    return run_nodes([factory], args=args, numerics=numerics)
 
 
 def exit_with(code):

@@ -175,7 +175,7 @@ class ScaraSim(Node):
 
 def main(args=None):
     """Run the scara_sim node (``ros2 run ppts_teleop scara_sim``)."""
-    exit_with(run_node(ScaraSim, args=args))
+    exit_with(run_node(ScaraSim, args=args, numerics=True))
 
 
 if __name__ == '__main__':
