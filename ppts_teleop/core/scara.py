@@ -164,6 +164,20 @@ class Scara:
         """Planar tool position (x, y) in m at ``q`` (rad)."""
         return self.oMtool(q).translation[:2].copy()
 
+    def fk_many(self, qs: npt.ArrayLike) -> Vector:
+        """
+        Planar tool positions (x, y) in m, one row per row of joint angles ``qs`` (rad).
+
+        The closed form of the planar chain (the one :meth:`analytic_ik` inverts), vectorised;
+        it agrees with :meth:`fk` to round-off.
+        """
+        qs = np.asarray(qs, dtype=float).reshape(-1, 2)
+        q1, q12 = qs[:, 0], qs[:, 0] + qs[:, 1]
+        out = np.empty((len(qs), 2))
+        out[:, 0] = self.base_xy[0] + self.l1 * np.cos(q1) + self.l2 * np.cos(q12)
+        out[:, 1] = self.base_xy[1] + self.l1 * np.sin(q1) + self.l2 * np.sin(q12)
+        return out
+
     def jacobian(self, q: npt.ArrayLike) -> Vector:
         """2x2 planar position Jacobian d(x, y)/dq (m/rad), base-aligned frame."""
         q = _finite_vector(q, 2, 'joint position')

@@ -17,7 +17,6 @@ import math
 from typing import List, Tuple
 
 import numpy as np
-import pinocchio as pin
 
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.errors import ConfigError
@@ -65,17 +64,6 @@ class ReplayResult:
 
 
 _ROWS = ('q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')   # per period, 2 joints
-
-
-def _tool_positions(scara, qs):
-    """Planar tool positions (m), one row per joint position row of ``qs`` (rad), as Scara.fk."""
-    out = np.zeros((len(qs), 2))
-    model, data, frame = scara.model, scara.data, scara.tool_id
-    forward = pin.framesForwardKinematics
-    for k, q in enumerate(qs):
-        forward(model, data, q)
-        out[k] = data.oMf[frame].translation[:2]
-    return out
 
 
 class TeleopPipeline:
@@ -165,8 +153,8 @@ class TeleopPipeline:
         m = self._n_rows
         arrays = {'t': self._t_rows[:m]}
         arrays.update((name, rows[:m]) for name, rows in zip(_ROWS, self._row_arrays))
-        tool = _tool_positions(self.remote.scara, arrays['q'])
-        tool_d = _tool_positions(self.remote.scara, arrays['x1d'])
+        tool = self.remote.scara.fk_many(arrays['q'])
+        tool_d = self.remote.scara.fk_many(arrays['x1d'])
         event_t, event_u = self._events
         return ReplayResult(event_t=np.array(event_t), event_u=np.array(event_u).reshape(-1, 2),
                             tool=tool, tool_desired=tool_d, summary=self.remote.summary(),

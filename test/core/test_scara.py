@@ -37,6 +37,14 @@ def test_fk_of_ik_over_the_reachable_workspace(scara):
     assert checked == 315
 
 
+def test_fk_many_agrees_with_fk(scara):
+    """The vectorised closed form gives pinocchio's tool positions to round-off."""
+    qs = np.random.default_rng(3).uniform(-3.0, 3.0, (200, 2))
+    expected = np.array([scara.fk(q) for q in qs])
+    np.testing.assert_allclose(scara.fk_many(qs), expected, rtol=0.0, atol=1e-12)
+    assert scara.fk_many(np.zeros((0, 2))).shape == (0, 2)
+
+
 def test_other_elbow_branch(scara):
     res = scara.ik([0.3, 0.05], elbow=-1)
     assert res.q[1] < 0.0
