@@ -193,6 +193,8 @@ class Remote(Node):
         self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
+        # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
+        self._timer_start = self._now()
         self.timer = self.create_timer(self.loop.dt, self.on_control)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
         self.get_logger().info(
@@ -257,7 +259,12 @@ class Remote(Node):
 
     def _control(self):
         now = self._now()
-        self.deadlines.tick(now)
+        deadlines = self.deadlines
+        if deadlines.due is None:   # first tick: it serves the grid point at or before now
+            dt = self.loop.dt
+            deadlines.due = self._timer_start + dt * math.floor(
+                (now - self._timer_start) / dt + 1e-6)
+        deadlines.tick(now)
         closed = self.closed_loop
         if closed is None:
             self._period(now)
