@@ -16,7 +16,6 @@ from ppts_teleop.core.errors import ConfigError
 __all__ = ['EventTrigger']
 
 
-
 class EventTrigger:
     """
     Event trigger on the control channels; beta (dimensionless) and gamma (N m) per channel.
