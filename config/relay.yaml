@@ -9,7 +9,7 @@ relay:
     jitter: 0.0                   # s, uniform half-width, order kept
     loss: 0.0                     # probability
     seed: 0
-    tick: 0.001                   # s, shortest release timer period
+    tick: 0.0001                  # s, shortest release timer period (the twist is due 0.1 ms after its pose)
     reliable: true
     qos_depth: 100
     measure_stamp: true
