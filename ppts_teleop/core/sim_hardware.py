@@ -15,9 +15,10 @@ the first :meth:`~SimHardware.advance` when not given).
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Optional, TYPE_CHECKING
+from typing import Deque, Optional, Tuple, TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
@@ -30,29 +31,55 @@ __all__ = ['JointReading', 'SeededDisturbance', 'SimHardware']
 
 
 class SeededDisturbance:
-    """f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals."""
+    """
+    f(t) = A sin(w t) + n_k (N m): n_k Gaussian, seeded, held over 1 ms intervals.
 
-    def __init__(self, amplitude, frequency, noise_std, seed, hold=1e-3):
+    n_k is the k-th draw of the seeded generator for the hold interval k = floor(t / hold), a
+    function of the seed and k alone (drawn in blocks, in order), whatever order f is queried in.
+    """
+
+    _BLOCK = 4096   # hold intervals drawn at a time
+
+    def __init__(self, amplitude: npt.ArrayLike, frequency: npt.ArrayLike, noise_std: float,
+                 seed: int, hold: float = 1e-3):
         """Amplitude A (N m), frequency w (rad/s), noise std (N m), seed, hold (s)."""
         self.amplitude = np.asarray(amplitude, dtype=float)
         self.frequency = np.asarray(frequency, dtype=float)
         self.noise_std = float(noise_std)
         self.hold = hold
         self._rng = np.random.default_rng(seed)
-        self._k = -1
-        self._noise = np.zeros(self.amplitude.size)
+        self._table = np.zeros((0, self.amplitude.size))
+        if self.amplitude.shape == (2,) and self.frequency.shape == (2,):
+            self.sinusoid_noise = self._sinusoid_noise   # the plant kernel's form (2 joints)
 
-    def active(self):
+    def active(self) -> bool:
         """Return True when the disturbance is not identically zero."""
         return bool(np.any(self.amplitude != 0.0) or self.noise_std > 0.0)
 
-    def __call__(self, t):
+    def _noise(self, k: int) -> np.ndarray:
+        """Return the table of n_k with at least k + 1 rows."""
+        table = self._table
+        if k >= len(table):
+            rows = max(self._BLOCK, k + 1 - len(table))
+            more = (self._rng.normal(0.0, self.noise_std, (rows, self.amplitude.size))
+                    if self.noise_std > 0.0 else np.zeros((rows, self.amplitude.size)))
+            table = self._table = np.vstack([table, more])
+        return table
+
+    def __call__(self, t: float) -> np.ndarray:
         """Disturbance torque (N m) at plant time t (s)."""
-        k = int(math.floor(t / self.hold))
-        if self.noise_std > 0.0 and k != self._k:
-            self._noise = self._rng.normal(0.0, self.noise_std, self.amplitude.size)
-            self._k = k
-        return self.amplitude * np.sin(self.frequency * t) + self._noise
+        k = max(0, int(math.floor(t / self.hold)))
+        return self.amplitude * np.sin(self.frequency * t) + self._noise(k)[k]
+
+    def _sinusoid_noise(self, t_end: float) -> Tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """
+        Return (amplitude, frequency, hold, noise table) of f up to t_end (s), for the kernel.
+
+        f_j(t) = amplitude_j sin(frequency_j t) + table[k, j] with k = int(t / hold + 1e-9)
+        (the plant evaluates f at step midpoints, never within 1e-9 of a hold boundary).
+        """
+        k = int(t_end / self.hold + 1e-9) + 1
+        return self.amplitude, self.frequency, self.hold, self._noise(k)
 
 
 @dataclass(frozen=True)
@@ -78,7 +105,8 @@ class SimHardware:
     max_catch_up: largest time (s) one advance integrates; older backlog is dropped (counted).
     """
 
-    def __init__(self, plant, origin=None, max_catch_up=math.inf):
+    def __init__(self, plant: Plant, origin: Optional[float] = None,
+                 max_catch_up: float = math.inf):
         """Wrap ``plant`` (see the class docstring)."""
         self.plant = plant
         self.nq = plant.nq
@@ -86,10 +114,15 @@ class SimHardware:
         self.origin = None if origin is None else float(origin)
         self.max_catch_up = float(max_catch_up)
         self.command = np.zeros(self.nq)   # held command (N m), as written
-        self.pending = deque()             # (caller time s, command) not yet applied
+        # (caller time s, command) not yet applied
+        self.pending: Deque[Tuple[float, np.ndarray]] = deque()
         limit = plant.effort_limit
         self._limit = None if limit is None else np.asarray(limit, dtype=float)
         self._limit_min = math.inf if limit is None else float(np.min(limit))
+        self._limit_l = (None if self._limit is None
+                         else np.broadcast_to(self._limit, (self.nq,)).tolist())
+        self._effort_of: Optional[np.ndarray] = None   # the command _effort was clipped from
+        self._effort = self.command
         self.stats = {'commands_received': 0, 'commands_rejected': 0, 'saturated_commands': 0,
                       'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
 
@@ -110,12 +143,12 @@ class SimHardware:
         return cls(plant, origin=origin, max_catch_up=p.max_catch_up)
 
     @property
-    def t(self):
+    def t(self) -> float:
         """Plant time (s) on the caller's clock (NaN before the origin is known)."""
         return math.nan if self.origin is None else self.origin + self.plant.t
 
     # ------------------------------------------------------------------------- write
-    def write(self, effort, at=None):
+    def write(self, effort: npt.ArrayLike, at: Optional[float] = None) -> bool:
         """
         Hold the torque ``effort`` (N m) from caller time ``at`` on (None: at once).
 
@@ -123,11 +156,13 @@ class SimHardware:
         values; the previous command is then kept.
         """
         data = np.array(effort, dtype=float)
-        if data.shape != (self.nq,) or not np.isfinite(data).all():
+        values = data.tolist() if data.shape == (self.nq,) else None
+        if values is None or not all(map(math.isfinite, values)):
             self.stats['commands_rejected'] += 1
             return False
         self.stats['commands_received'] += 1
-        if float(np.abs(data).max()) > self._limit_min and np.any(np.abs(data) > self._limit):
+        if max(map(abs, values)) > self._limit_min and any(
+                abs(v) > lim for v, lim in zip(values, self._limit_l or ())):
             self.stats['saturated_commands'] += 1
         if at is None:
             self.pending.clear()
@@ -137,11 +172,11 @@ class SimHardware:
         return True
 
     # ------------------------------------------------------------------------- advance
-    def align(self, now):
+    def align(self, now: float) -> None:
         """Make plant time now correspond to caller time ``now`` (s): the first tick or a jump."""
         self.origin = now - self.plant.t
 
-    def advance(self, now, q_out=None):
+    def advance(self, now: float, q_out: Optional[np.ndarray] = None) -> int:
         """
         Integrate up to caller time ``now`` (s) in plant steps; return the number of steps.
 
@@ -152,6 +187,7 @@ class SimHardware:
         plant = self.plant
         if self.origin is None or now < self.origin + plant.t - 1.0:
             self.align(now)
+        assert self.origin is not None
         behind = now - (self.origin + plant.t)
         if behind > self.max_catch_up:
             self.stats['late_ticks'] += 1
@@ -166,7 +202,7 @@ class SimHardware:
             self.command = pending.popleft()[1]
         return steps
 
-    def advance_steps(self, steps, q_out=None):
+    def advance_steps(self, steps: int, q_out: Optional[np.ndarray] = None) -> None:
         """Integrate ``steps`` plant steps holding the command; q after each into ``q_out``."""
         if self.pending:
             if self.origin is None:
@@ -179,6 +215,7 @@ class SimHardware:
     def _integrate(self, steps, q_out):
         """Run ``steps`` steps, switching to each pending command at the step of its time."""
         plant, pending = self.plant, self.pending
+        assert self.origin is not None, 'integrated before the origin is known'
         done = 0
         while done < steps:
             t_step = self.origin + plant.t
@@ -194,15 +231,19 @@ class SimHardware:
         self.stats['plant_steps'] += steps
 
     # ------------------------------------------------------------------------- read
-    def read(self):
+    def read(self) -> 'JointReading':
         """Return the joint state as a :class:`JointReading` (arrays are not modified later)."""
         plant = self.plant
-        effort = self.command if self._limit is None else np.clip(
-            self.command, -self._limit, self._limit)
+        command = self.command
+        if command is not self._effort_of:   # clip once per command, not once per read
+            self._effort = command if self._limit is None else np.clip(
+                command, -self._limit, self._limit)
+            self._effort_of = command
+        effort = self._effort
         return JointReading(self.t, plant.q, plant.v, effort)
 
 
-def check_substeps(period, dt):
+def check_substeps(period: float, dt: float) -> int:
     """Return period / dt (an integer >= 1), or raise ConfigError when it is not one."""
     n = int(round(period / dt))
     if n < 1 or abs(n * dt - period) > 1e-9 * period:

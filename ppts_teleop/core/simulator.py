@@ -11,14 +11,19 @@ sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 
 from dataclasses import dataclass, field
 import math
-from typing import Any, Optional
+from typing import Any, Callable, List, Optional, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.closed_loop import ClosedLoop, STOP
+from ppts_teleop.core.constraints import BiasTransformation
 from ppts_teleop.core.controller import Controller
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.plant import Plant
+from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.sim_hardware import check_substeps, SimHardware
+from ppts_teleop.core.trigger_static import EventTrigger
 
 __all__ = ['SimResult', 'simulate']
 
@@ -52,44 +57,68 @@ class SimResult:
     fired: np.ndarray
     plant_steps: int = 0
     violations: int = 0
-    first_violation_t: float = None
+    first_violation_t: Optional[float] = None
     min_margin: float = math.inf
-    diverged_at: float = None
+    diverged_at: Optional[float] = None
     dt_control: float = 0.0
     dt_plant: float = 0.0
     extra: dict = field(default_factory=dict)
 
-    def index(self, t):
+    def index(self, t: float) -> int:
         """Index of the last record at or before time t (s)."""
-        return int(max(0, np.searchsorted(self.t, t + 1e-12, side='right') - 1))
+        return max(0, int(np.searchsorted(self.t, t + 1e-12, side='right')) - 1)
 
-    def norm(self, name, t):
+    def norm(self, name: str, t: float) -> float:
         """Euclidean norm of the recorded vector ``name`` at time t (s)."""
         return float(np.linalg.norm(getattr(self, name)[self.index(t)]))
 
-    def max_norm_after(self, name, t):
+    def max_norm_after(self, name: str, t: float) -> float:
         """Largest norm of ``name`` over records at times >= t (s)."""
         k = self.index(t)
         return float(np.linalg.norm(getattr(self, name)[k:], axis=1).max())
 
-    def events_share(self):
+    def events_share(self) -> float:
         """Share of controller steps on which at least one channel fired."""
         return float(self.fired.any(axis=1).mean()) if len(self.fired) else 0.0
 
-    def saturation_share(self, limit):
+    def saturation_share(self, limit: npt.ArrayLike) -> float:
         """Share of controller steps with |u_j| >= limit_j (1 - 1e-9) on any channel."""
         lim = np.broadcast_to(np.asarray(limit, dtype=float), self.u.shape[1:])
         return float((np.abs(self.u) >= lim * (1 - 1e-9)).any(axis=1).mean())
 
 
-def _attr(step, name, default):
-    return getattr(step, name, default)
+def _check_constraint(constraint, x1d_at, ts, sub_offsets, q):
+    """
+    Return (violations, first violation time or None, min margin) over the plant steps run.
+
+    ts: control sample times (m,); q: q after each plant step (m, substeps, n); x1d_at(tps):
+    desired positions (len(tps), n). One vectorised pass over the whole run (the same
+    arithmetic as a check after each period); a period with a NaN margin does not count
+    toward the min margin.
+    """
+    m, sub, n = q.shape
+    if m == 0:
+        return 0, None, math.inf
+    tps = (ts[:m, None] + sub_offsets[None, :]).reshape(-1)
+    lo, up = constraint.bounds_many(tps)
+    e1s = q.reshape(-1, n) - x1d_at(tps)
+    margins = np.minimum(e1s - lo, up - e1s).min(axis=1)
+    per_period = margins.reshape(m, sub).min(axis=1)
+    finite = per_period[~np.isnan(per_period)]
+    min_margin = min(math.inf, float(finite.min())) if finite.size else math.inf
+    bad = ~(margins > 0.0)
+    violations = int(bad.sum())
+    first = float(tps[int(np.argmax(bad))]) if violations else None
+    return violations, first, min_margin
 
 
-def simulate(controller: Controller, plant: Any, reference_fn: Any, trigger: Any = None,
-             t_end: float = 2.0, dt_control: float = 1e-3, constraint: Any = None,
-             feedback_delay_steps: int = 0, t0: Optional[float] = None,
-             torque_abort: float = 1e9, on_step: Any = None, x1d_fn: Any = None) -> SimResult:
+def simulate(controller: Controller, plant: Union[Plant, SimHardware],
+             reference_fn: Callable[[float], Reference], trigger: Optional[EventTrigger] = None,
+             t_end: float = 2.0, dt_control: float = 1e-3,
+             constraint: Optional[BiasTransformation] = None, feedback_delay_steps: int = 0,
+             t0: Optional[float] = None, torque_abort: float = 1e9,
+             on_step: Optional[Callable[[int, float, Any, np.ndarray], None]] = None,
+             x1d_fn: Optional[Callable[[np.ndarray], np.ndarray]] = None) -> 'SimResult':
     """
     Run the closed loop from the plant's current state and time to t_end (s).
 
@@ -126,11 +155,18 @@ def simulate(controller: Controller, plant: Any, reference_fn: Any, trigger: Any
     ts = t0 + dt_control * np.arange(n_steps)
     notify = getattr(controller, 'applied', None)  # the held command, for a predictor
     all_fired = np.ones(n, dtype=bool)
-    state = {'k': 0, 'diverged': None}
+    state: List[Any] = [0, None]   # control sample k, time of divergence
+    r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u = (rec[k] for k in
+                                                ('x1', 'x2', 'e1', 'e2', 'z1', 'tau', 'u'))
+    r_kc, r_rho, r_sigma = scal['kc'], scal['rho'], scal['sigma']
+    nan = math.nan
+    isfinite = math.isfinite
 
     def update(t, measured):
         """Return the held command u: controller and trigger on the (delayed) measured state."""
-        k = state['k']
+        k = state[0]
+        now = loop.current
+        assert measured is not None and now is not None   # prefill: a reading every period
         ref = reference_fn(t)
         st = controller.step(t, measured.q, measured.dq, ref)
         tau = np.asarray(st.tau, dtype=float)
@@ -141,60 +177,52 @@ def simulate(controller: Controller, plant: Any, reference_fn: Any, trigger: Any
             u, fired = tau, all_fired
         if notify is not None:
             notify(u)
-        now = loop.current
-        rec['x1'][k] = now.q
-        rec['x2'][k] = now.dq
-        rec['e1'][k] = _attr(st, 'e1', now.q - ref.x1d)
-        rec['e2'][k] = _attr(st, 'e2', now.dq - ref.dx1d)
-        rec['z1'][k] = _attr(st, 'z1', np.nan)
-        rec['tau'][k] = tau
-        rec['u'][k] = u
+        r_x1[k] = now.q
+        r_x2[k] = now.dq
+        e1 = getattr(st, 'e1', None)
+        r_e1[k] = now.q - ref.x1d if e1 is None else e1
+        e2 = getattr(st, 'e2', None)
+        r_e2[k] = now.dq - ref.dx1d if e2 is None else e2
+        r_z1[k] = getattr(st, 'z1', nan)
+        r_tau[k] = tau
+        r_u[k] = u
         fired_rec[k] = fired
-        for name in ('kc', 'rho', 'sigma'):
-            scal[name][k] = _attr(st, name, np.nan)
+        r_kc[k] = getattr(st, 'kc', nan)
+        r_rho[k] = getattr(st, 'rho', nan)
+        r_sigma[k] = getattr(st, 'sigma', nan)
         if on_step is not None:
             on_step(k, t, st, u)
-        umax = float(np.abs(u).max())
-        if not (math.isfinite(umax) and math.isfinite(float(tau.sum()))) or umax > torque_abort:
-            state['diverged'] = float(t)
+        ul = u.tolist()
+        if not (all(map(isfinite, ul)) and isfinite(sum(tau.tolist()))) or max(
+                map(abs, ul)) > torque_abort:
+            state[1] = float(t)
             return STOP
         return u
 
     loop = ClosedLoop(hardware, update, dt_control, feedback_delay=feedback_delay_steps,
                       prefill=True)
-    violations = 0
-    first_violation = None
-    min_margin = math.inf
-    last = n_steps
+    last = checked = n_steps
     dtp = plant.dt
-    qbuf = loop.q_sub
-    sub_offsets = dtp * np.arange(1, loop.substeps + 1)
-    for k in range(n_steps):
-        t = ts[k]
-        state['k'] = k
-        if not loop.step(t):
-            last = k + 1
+    q_all = np.empty((n_steps, loop.substeps, n))   # q after every plant step, for the check
+    step = loop.step
+    for k, t in enumerate(ts.tolist()):
+        state[0] = k
+        if not step(t, q_all[k]):
+            last = checked = k
+            last += 1
             break
-        if constraint is not None:
-            tps = t + sub_offsets
-            x1d = x1d_fn(tps) if x1d_fn is not None else np.array(
-                [reference_fn(tp).x1d for tp in tps])
-            lo, up = constraint.bounds_many(tps)
-            e1s = qbuf - x1d
-            margins = np.minimum(e1s - lo, up - e1s).min(axis=1)
-            mm = float(margins.min())
-            if mm < min_margin:
-                min_margin = mm
-            if not mm > 0.0:
-                bad = ~(margins > 0.0)
-                violations += int(bad.sum())
-                if first_violation is None:
-                    first_violation = float(tps[int(np.argmax(bad))])
-        if not math.isfinite(float(plant.q.sum() + plant.v.sum())):
-            state['diverged'] = float(plant.t)
-            last = k + 1
+        q = plant.q.tolist()
+        if not isfinite(sum(q) + sum(plant.v.tolist())):
+            state[1] = float(plant.t)
+            last = checked = k + 1
             break
-    diverged = state['diverged']
+    diverged = state[1]
+    violations, first_violation, min_margin = 0, None, math.inf
+    if constraint is not None:
+        x1d_at = x1d_fn if x1d_fn is not None else (
+            lambda tps: np.array([reference_fn(tp).x1d for tp in tps]))
+        violations, first_violation, min_margin = _check_constraint(
+            constraint, x1d_at, ts, dtp * np.arange(1, loop.substeps + 1), q_all[:checked])
     cut = slice(0, last)
     if constraint is not None and last > 0:
         rec['delta_kc'][:last] = constraint.delta_many(ts[:last])

@@ -14,7 +14,7 @@ ClosedLoop`. The same inputs give the same outputs, bit for bit, on one machine.
 """
 from dataclasses import dataclass, field
 import math
-from typing import Any, List
+from typing import Any, List, Tuple
 
 import numpy as np
 
@@ -67,6 +67,9 @@ class ReplayResult:
         return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
 
 
+_ROWS = ('q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')   # per period, 2 joints
+
+
 class TeleopPipeline:
     """
     Master, relay, remote and plant typed configs (as the nodes' params files give them).
@@ -89,8 +92,7 @@ class TeleopPipeline:
         self._k_sample = 0
         self._base = 0.0
         self._next_master = self.master.period
-        self._rows: Any = None
-        self._events: Any = None
+from typing import Any, List, Tuple
 
     def _update(self, now, reading):
         """One control period at ``now``: operator samples, master, link, remote (the update)."""
@@ -116,15 +118,16 @@ class TeleopPipeline:
         if tick.publish:
             command = np.array(tick.u, dtype=float)
             self._events[0].append(tick.t)
-            self._events[1].append(command.copy())
+            self._events[1].append(command)   # a new array: kept as sent
         if tick.step is not None:
-            step = tick.step
+            step, k = tick.step, self._n_rows
             u = command if command is not None else self.hardware.command
-            for key, value in (('t', tick.t), ('q', remote.x1), ('v', remote.x2),
-                               ('x1d', tick.ref.x1d), ('e1', step.e1), ('e2', step.e2),
-                               ('z1', step.z1), ('lower', step.lower),
-                               ('upper', step.upper), ('u', u)):
-                self._rows[key].append(np.array(value, dtype=float))
+            self._t_rows[k] = tick.t
+            row = self._row_arrays
+            for out, value in zip(row, (remote.x1, remote.x2, tick.ref.x1d, step.e1, step.e2,
+                                        step.z1, step.lower, step.upper, u)):
+                out[k] = value
+            self._n_rows = k + 1
         return command
 
     def run(self, samples, t_end=None):
@@ -140,17 +143,20 @@ class TeleopPipeline:
         self._samples, self._k_sample, self._base = samples, 0, samples[0].arrival
         if t_end is None:
             t_end = samples[-1].arrival - self._base + self.relay.delay + 1.0
-        self._rows = {k: [] for k in
-                      ('t', 'q', 'v', 'x1d', 'e1', 'e2', 'z1', 'lower', 'upper', 'u')}
-        self._events = ([], [])
         n_steps = int(math.floor(t_end / self.dt + 1e-9))
+        self._t_rows = np.empty(n_steps)
+        self._row_arrays = [np.empty((n_steps, 2)) for _ in _ROWS]
+        self._n_rows = 0
+        self._events = ([], [])
+        step = self.loop.step
+        dt = self.dt
         for k in range(1, n_steps + 1):
-            self.loop.step(k * self.dt)
-        arrays = {k: np.array(v) for k, v in self._rows.items()}
-        fk = self.remote.scara.fk
-        tool = np.array([fk(q) for q in arrays['q']]) if len(arrays['q']) else np.zeros((0, 2))
-        tool_d = (np.array([fk(q) for q in arrays['x1d']]) if len(arrays['x1d'])
-                  else np.zeros((0, 2)))
+            step(k * dt)
+        m = self._n_rows
+        arrays = {'t': self._t_rows[:m]}
+        arrays.update((name, rows[:m]) for name, rows in zip(_ROWS, self._row_arrays))
+        tool = self.remote.scara.fk_many(arrays['q'])
+        tool_d = self.remote.scara.fk_many(arrays['x1d'])
         event_t, event_u = self._events
         return ReplayResult(event_t=np.array(event_t), event_u=np.array(event_u).reshape(-1, 2),
                             tool=tool, tool_desired=tool_d, summary=self.remote.summary(),

@@ -6,7 +6,10 @@ Per channel j the held command u_j is replaced by tau_j(t) when
 |tau_j - u_j| < beta_j |u_j| + gamma_j at every evaluated instant (eq. 11).
 """
 
+from typing import Any, Dict, List, Optional, Tuple
+
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 
@@ -24,7 +27,7 @@ class EventTrigger:
 
     refresh_all = False  # eq. (9): only the channels whose condition holds are updated
 
-    def __init__(self, beta, gamma, n=None):
+    def __init__(self, beta: npt.ArrayLike, gamma: npt.ArrayLike, n: Optional[int] = None):
         beta = np.atleast_1d(np.asarray(beta, dtype=float))
         gamma = np.atleast_1d(np.asarray(gamma, dtype=float))
         if np.any(beta < 0) or np.any(gamma < 0) or not (
@@ -44,17 +47,21 @@ class EventTrigger:
             self.gamma = np.broadcast_to(self._gamma0, (self.n,)).copy()
         except ValueError:
             raise ConfigError(f'beta/gamma do not fit {self.n} channels') from None
+        self._beta_l, self._gamma_l = self.beta.tolist(), self.gamma.tolist()
+        # The plain eq. (10) rule runs on floats; a subclass with its own rule keeps NumPy.
+        self._static = (type(self)._fires is EventTrigger._fires
+                        and type(self)._held is EventTrigger._held and not self.refresh_all)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the held command and the event history."""
         self.u = np.zeros(self.n)
         self._started = False
         self.counts = np.zeros(self.n, dtype=int)
-        self.event_times = [[] for _ in range(self.n)]
+        self.event_times: List[List[float]] = [[] for _ in range(self.n)]
         self.samples = 0
         self.any_events = 0
 
-    def update(self, t, tau):
+    def update(self, t: float, tau: npt.ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
         """Offer tau (N m) at time t (s); return (u held, fired bool array)."""
         tau = np.asarray(tau, dtype=float)
         if not self._sized:
@@ -63,29 +70,40 @@ class EventTrigger:
             self.reset()
         self.samples += 1
         if not self._started:
-            fired = np.ones(self.n, dtype=bool)
+            fired = [True] * self.n
             self._started = True
+        elif self._static:
+            fired = self._fires_scalar(tau.tolist())
         else:
-            fired = self._fires(t, tau)
-            if self.refresh_all and fired.any():
-                fired[:] = True  # one message carries every channel: refresh them all
-        if fired.any():
+            fired_a = self._fires(t, tau)
+            if self.refresh_all and fired_a.any():
+                fired_a[:] = True  # one message carries every channel: refresh them all
+            fired = fired_a.tolist()
+        if True in fired:
             self.any_events += 1
-            u = self.u.copy()
-            u[fired] = tau[fired]  # eq. (9): u_j = tau_j(t_k)
-            self.u = u
-            self.counts += fired
-            for j in np.flatnonzero(fired):
-                self.event_times[j].append(float(t))
+            u, tau_l = self.u.tolist(), tau.tolist()
+            counts, event_times = self.counts, self.event_times
+            t_event = float(t)
+            for j, f in enumerate(fired):
+                if f:
+                    u[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
+                    counts[j] += 1
+                    event_times[j].append(t_event)
+            self.u = np.array(u)
         self._held(t, tau)
-        return self.u, fired
+        return self.u, np.array(fired)
 
-    def margin(self, tau):
+    def _fires_scalar(self, tau: List[float]) -> List[bool]:
+        """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); tau (N m)."""
+        return [beta * abs(u) + gamma - abs(tj - u) <= 0.0
+                for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
+
+    def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
         return self.beta * np.abs(self.u) + self.gamma - np.abs(np.asarray(tau) - self.u)
 
     @property
-    def gap_gamma(self):
+    def gap_gamma(self) -> np.ndarray:
         """Return gamma' (N m) of |tau - u| < beta|u| + gamma', kept between events (eq. 11)."""
         return self.gamma
 
@@ -96,7 +114,7 @@ class EventTrigger:
     def _held(self, t, tau):
         """Run after u is updated (the dynamic trigger keeps the margin for its eta here)."""
 
-    def stats(self):
+    def stats(self) -> Dict[str, Any]:
         """Return counts per channel, samples, event share, inter-event times (s)."""
         out = {'counts': self.counts.tolist(), 'samples': self.samples,
                'any_events': self.any_events,

@@ -16,12 +16,19 @@ once the nodes exist; the process-wide result is the last node's non-default val
 ``cpu_affinity`` (CPU ids, unset = all), ``nice`` (0 = unchanged) and ``realtime_priority``
 (1..99: SCHED_FIFO at that priority, 0 = off). What the system refuses is reported in one
 warning and the node runs on with the default scheduling.
+
+Profiling: with ``PPTS_PROFILE`` = a folder, the spin (every callback) runs under cProfile on
+the spinning thread's CPU time and the statistics go to ``<folder>/<node>-<pid>.prof`` at the
+stop (docs/performance.md).
 """
+import cProfile
 import os
 import signal
 import sys
+import time
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.numerics import compiled_default, warm_up
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -33,6 +40,7 @@ from rclpy.task import Future
 EXECUTORS = ('events', 'single', 'multi')
 EXECUTOR_ENV = 'PPTS_EXECUTOR'
 SPIN_SLICE = 0.1  # s: longest time between two checks of the stop flag
+PROFILE_ENV = 'PPTS_PROFILE'
 
 __all__ = ['EXECUTORS', 'EXECUTOR_ENV', 'apply_scheduling', 'exit_with', 'make_executor',
            'run_node', 'run_nodes', 'scheduling_params']
@@ -158,9 +166,12 @@ def _schedule(nodes):
         logger.info(f'scheduling: {settings}')
 
 
-def run_nodes(factories, args=None, multithreaded=False):
+def run_nodes(factories, args=None, multithreaded=False, numerics=False):
     """
     Create nodes from ``factories``, spin them in one executor until SIGINT/SIGTERM.
+
+    numerics: load the compiled kernels first (:func:`~ppts_teleop.core.numerics.warm_up`), so
+    that the first control periods do not stall on loading them (about 0.5 s here).
 
     Returns the exit status: 0 after a signal, 2 when a node refuses its parameters (reason
     printed).
@@ -171,6 +182,8 @@ def run_nodes(factories, args=None, multithreaded=False):
     try:
         kind = executor_kind(multithreaded)
         stop.install()
+        if numerics and compiled_default():
+            warm_up()
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         context = rclpy.get_default_context()
         executor = make_executor(kind)
@@ -180,8 +193,20 @@ def run_nodes(factories, args=None, multithreaded=False):
         _schedule(nodes)
         stop.raise_on_signal = False
         never = Future()
-        while not stop.requested and context.ok():
-            executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
+        profile_dir = os.environ.get(PROFILE_ENV)
+        # CPU time of the spinning thread (callbacks and the executor; not DDS's own threads)
+        profiler = cProfile.Profile(time.thread_time) if profile_dir else None
+        if profiler is not None:
+            profiler.enable()
+        try:
+            while not stop.requested and context.ok():
+                executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
+        finally:
+            if profiler is not None:
+                profiler.disable()
+                os.makedirs(profile_dir, exist_ok=True)
+                profiler.dump_stats(os.path.join(
+                    profile_dir, f'{nodes[0].get_name()}-{os.getpid()}.prof'))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
@@ -206,9 +231,9 @@ def run_nodes(factories, args=None, multithreaded=False):
     return 0
 
 
-def run_node(factory, args=None):
+def run_node(factory, args=None, numerics=False):
     """Spin the single node made by ``factory``: see :func:`run_nodes`."""
-    return run_nodes([factory], args=args)
+    return run_nodes([factory], args=args, numerics=numerics)
 
 
 def exit_with(code):
