@@ -13,10 +13,11 @@ command and fresh feedback are both present; stale data do not restart it.
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
@@ -34,6 +35,9 @@ RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspa
            'feedback.command_delay', 'feedback.max_age', 'state_decimation')
 """Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
+
+Floats = Union[Sequence[float], np.ndarray]
+"""Joint values: a list of floats (the fast path) or an array."""
 
 def _floats(x, n=None):
     """Return the values of ``x`` as a list of floats (a scalar repeated ``n`` times)."""
@@ -73,8 +77,8 @@ class RunStats:
         self.periods: Deque[float] = deque(maxlen=window)
         self.feedback_age: Deque[float] = deque(maxlen=window)
 
-    def record(self, t: float, e1: np.ndarray, e2: np.ndarray, z1: np.ndarray, kc: float,
-               lower: np.ndarray, upper: np.ndarray) -> None:
+    def record(self, t: float, e1: Floats, e2: Floats, z1: Floats, kc: float,
+               lower: Floats, upper: Floats) -> None:
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
         e1 = _floats(e1)
         lower, upper = _floats(lower, len(e1)), _floats(upper, len(e1))
@@ -120,7 +124,7 @@ class Tick:
     started: Optional[float] = None
     t: float = math.nan
     ref: Optional[Reference] = None
-    step: object = None
+    step: Optional[ControlStep] = None
     u: Optional[np.ndarray] = None
     fired: Optional[np.ndarray] = None
 
@@ -279,8 +283,10 @@ class RemoteLoop:
         x1, x2 = self.x1, self.x2
         if self.feedback_prediction:
             # To the time the reference belongs to (the generator's step grid, <= now).
+            t_ref = self.reference.t
+            assert t_ref is not None  # the generator has stepped (ready) before this period
             x1, x2 = self.predictor.predict(x1, x2, self.feedback_effort, self.feedback_stamp,
-                                            self.reference.t, self.sent)
+                                            t_ref, self.sent)
         step = self.controller.step(t, x1, x2, ref)
         self.stats.control_periods += 1
         self.ref_history.append((self.reference.t, ref.x1d.tolist(), ref.dx1d.tolist()))

@@ -14,7 +14,7 @@ ClosedLoop`. The same inputs give the same outputs, bit for bit, on one machine.
 """
 from dataclasses import dataclass, field
 import math
-from typing import Any, List, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from ppts_teleop.core.params.remote import RemoteConfig
 from ppts_teleop.core.params.scara_sim import SimConfig
 from ppts_teleop.core.relay_loop import RelayLoop
 from ppts_teleop.core.remote_loop import RemoteLoop
-from ppts_teleop.core.sim_hardware import SimHardware
+from ppts_teleop.core.sim_hardware import JointReading, SimHardware
 
 __all__ = ['HandSample', 'TeleopPipeline', 'ReplayResult']
 
@@ -62,7 +62,7 @@ class ReplayResult:
     tool_desired: np.ndarray
     summary: dict = field(default_factory=dict)
 
-    def arrays(self):
+    def arrays(self) -> Dict[str, np.ndarray]:
         """Return the traces as a dict name -> array (what :func:`numpy.savez` stores)."""
         return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
 
@@ -92,9 +92,12 @@ class TeleopPipeline:
         self._k_sample = 0
         self._base = 0.0
         self._next_master = self.master.period
-from typing import Any, List, Tuple
+        self._t_rows = np.empty(0)                       # per period traces (run)
+        self._row_arrays: List[np.ndarray] = []
+        self._n_rows = 0
+        self._events: Tuple[List[float], List[np.ndarray]] = ([], [])
 
-    def _update(self, now, reading):
+    def _update(self, now: float, reading: Optional[JointReading]) -> Optional[np.ndarray]:
         """One control period at ``now``: operator samples, master, link, remote (the update)."""
         samples, base = self._samples, self._base
         master, remote = self.master, self.remote
@@ -104,22 +107,22 @@ from typing import Any, List, Tuple
             self._k_sample += 1
         if now >= self._next_master - 1e-12:
             self._next_master += master.period
-            command = master.tick(now)
-            if command is not None:
-                self.relay.push(now, command)
+            fused = master.tick(now)
+            if fused is not None:
+                self.relay.push(now, fused)
         for _, (stamp, position, _) in self.relay.pop_due(now):
             remote.on_pose(now, stamp, position)
         if reading is not None:
             remote.on_feedback(now, reading.t, reading.q, reading.dq, reading.effort)
         tick = remote.control(now)
-        command = None
+        command: Optional[np.ndarray] = None
         if tick.send_zero:
             command = np.zeros(2)
         if tick.publish:
             command = np.array(tick.u, dtype=float)
             self._events[0].append(tick.t)
             self._events[1].append(command)   # a new array: kept as sent
-        if tick.step is not None:
+        if tick.step is not None and tick.ref is not None:
             step, k = tick.step, self._n_rows
             u = command if command is not None else self.hardware.command
             self._t_rows[k] = tick.t
@@ -130,7 +133,7 @@ from typing import Any, List, Tuple
             self._n_rows = k + 1
         return command
 
-    def run(self, samples, t_end=None):
+    def run(self, samples: Sequence[HandSample], t_end: Optional[float] = None) -> ReplayResult:
         """
         Drive ``samples`` (HandSample, any order) through the chain; return a ReplayResult.
 

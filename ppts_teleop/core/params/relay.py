@@ -51,7 +51,7 @@ class RelayConfig:
                           hi=10.0)
     loss: float = param(0.0, 'probability that a message is lost', lo=0.0, hi=0.999)
     seed: int = param(0, 'seeds jitter and loss', lo=0, hi=2**31 - 1, read_only=True)
-    tick: float = param(0.001, 'shortest release timer period (s)', lo=1e-4, hi=0.1,
+    tick: float = param(0.0001, 'shortest release timer period (s)', lo=1e-4, hi=0.1,
                         read_only=True)
     reliable: bool = param(True, 'reliable QoS (false: best effort)', read_only=True)
     qos_depth: int = param(100, 'history depth of subscriptions and publishers', lo=1,
