@@ -6,6 +6,10 @@ The trigger choice of the remote: ``periodic``, ``static`` (eq. 10) or ``dynamic
 Girard's internal variable (:class:`DynamicEventTrigger`), which keeps eq. (11) with
 gamma' = gamma + eta_max/theta. docs/trigger.md gives the argument and the measurements.
 """
+from typing import Optional
+
+import numpy.typing as npt
+
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.trigger_dynamic import DynamicEventTrigger
 from ppts_teleop.core.trigger_static import EventTrigger
@@ -15,7 +19,10 @@ __all__ = ['EventTrigger', 'DynamicEventTrigger', 'TRIGGER_KINDS', 'make_trigger
 TRIGGER_KINDS = ('periodic', 'static', 'dynamic')
 
 
-def make_trigger(kind, beta, gamma, lam=None, theta=None, eta_max=None, n=None, dt=None):
+def make_trigger(kind: str, beta: npt.ArrayLike, gamma: npt.ArrayLike,
+                 lam: Optional[npt.ArrayLike] = None, theta: Optional[npt.ArrayLike] = None,
+                 eta_max: Optional[npt.ArrayLike] = None, n: Optional[int] = None,
+                 dt: Optional[float] = None) -> EventTrigger:
     """
     Build the trigger ``kind`` (one of TRIGGER_KINDS).
 
@@ -27,5 +34,7 @@ def make_trigger(kind, beta, gamma, lam=None, theta=None, eta_max=None, n=None, 
     if kind == 'static':
         return EventTrigger(beta, gamma, n=n)
     if kind == 'dynamic':
+        if lam is None or theta is None or eta_max is None:
+            raise ConfigError('trigger dynamic needs lambda, theta and eta_max')
         return DynamicEventTrigger(beta, gamma, lam, theta, eta_max, n=n, dt=dt)
     raise ConfigError(f'trigger must be one of {TRIGGER_KINDS}, got {kind!r}')

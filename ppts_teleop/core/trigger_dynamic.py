@@ -21,7 +21,10 @@ events eta_j + theta s_j > 0, so eta_j(t_k+1) >= 0 whenever theta >= (exp(lambda
 the input-error bound of the PPTS proof with gamma' = gamma + eta_max/theta (docs/trigger.md).
 theta -> infinity, or eta_max = 0, gives back eq. (10).
 """
+from typing import Optional
+
 import numpy as np
+import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.trigger_static import EventTrigger
@@ -37,8 +40,10 @@ class DynamicEventTrigger(EventTrigger):
     condition for eta >= 0 in the sampled form. ``eta0`` (N m s) is eta after a reset.
     """
 
-    def __init__(self, beta, gamma, lam, theta, eta_max, n=None, dt=None, eta0=0.0,
-                 refresh_all=True):
+    def __init__(self, beta: npt.ArrayLike, gamma: npt.ArrayLike, lam: npt.ArrayLike,
+                 theta: npt.ArrayLike, eta_max: npt.ArrayLike, n: Optional[int] = None,
+                 dt: Optional[float] = None, eta0: npt.ArrayLike = 0.0,
+                 refresh_all: bool = True) -> None:
         lam, theta, eta_max, eta0 = (np.atleast_1d(np.asarray(v, dtype=float))
                                      for v in (lam, theta, eta_max, eta0))
         if not (np.all(np.isfinite(lam)) and np.all(lam > 0) and np.all(np.isfinite(theta))
@@ -56,7 +61,7 @@ class DynamicEventTrigger(EventTrigger):
             n = max(v.size for v in self._dyn0)
         super().__init__(beta, gamma, n=n)
 
-    def _size(self, n):
+    def _size(self, n: int) -> None:
         super()._size(n)
         try:
             self.lam, self.theta, self.eta_max, self._eta0 = (
@@ -64,29 +69,29 @@ class DynamicEventTrigger(EventTrigger):
         except ValueError:
             raise ConfigError(f'lambda/theta/eta_max do not fit {self.n} channels') from None
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the held command, the event history and eta (back to eta0)."""
         super().reset()
         self.eta = self._eta0.copy()
         self.eta_clips = 0        # samples on which eta would have gone below 0 (jitter on h)
-        self._t_last = None
+        self._t_last: Optional[float] = None
 
     @property
-    def gap_gamma(self):
+    def gap_gamma(self) -> np.ndarray:
         """Return gamma' = gamma + eta_max/theta (N m) of |tau - u| < beta|u| + gamma'."""
         return self.gamma + self.eta_max / self.theta
 
-    def _fires(self, t, tau):
+    def _fires(self, t: float, tau: np.ndarray) -> np.ndarray:
         if self._t_last is not None:
             self._integrate(float(t) - self._t_last)
         return self.eta + self.theta * self.margin(tau) <= 0.0  # Girard (2015), eq. (10)
 
-    def _held(self, t, tau):
+    def _held(self, t: float, tau: np.ndarray) -> None:
         """Keep the margin of the command now held: it drives eta until the next sample."""
         self._t_last = float(t)
         self._pending = self.margin(tau)
 
-    def _integrate(self, h):
+    def _integrate(self, h: float) -> None:
         """Advance eta over a hold of h (s), margin held (Girard's eq. 9, exact for a ZOH)."""
         a = np.exp(-self.lam * h)
         eta = a * self.eta - np.expm1(-self.lam * h) / self.lam * self._pending

@@ -112,6 +112,8 @@ def test_dynamic_with_no_credit_is_the_static_rule_and_parameters_are_checked():
             DynamicEventTrigger(0.1, 1.0, *bad)
     with pytest.raises(ConfigError):
         make_trigger('sometimes', 0.1, 1.0)
+    with pytest.raises(ConfigError):
+        make_trigger('dynamic', 0.1, 1.0, 50.0, None, 0.01)          # theta missing
     periodic = make_trigger('periodic', 0.4, 50.0, n=2)
     for k in range(10):
         _, fired = periodic.update(k * 1e-3, np.array([1.0, 1.0]))   # no change: still fires
