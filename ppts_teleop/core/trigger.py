@@ -34,5 +34,7 @@ def make_trigger(kind: str, beta: npt.ArrayLike, gamma: npt.ArrayLike,
     if kind == 'static':
         return EventTrigger(beta, gamma, n=n)
     if kind == 'dynamic':
+        if lam is None or theta is None or eta_max is None:
+            raise ConfigError('trigger dynamic needs lambda, theta and eta_max')
         return DynamicEventTrigger(beta, gamma, lam, theta, eta_max, n=n, dt=dt)
     raise ConfigError(f'trigger must be one of {TRIGGER_KINDS}, got {kind!r}')
