@@ -39,6 +39,7 @@ RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspa
 Floats = Union[Sequence[float], np.ndarray]
 """Joint values: a list of floats (the fast path) or an array."""
 
+
 def _floats(x, n=None):
     """Return the values of ``x`` as a list of floats (a scalar repeated ``n`` times)."""
     if isinstance(x, list):
