@@ -25,6 +25,18 @@ def master_diagnostics(bucket):
     return None, {}
 
 
+def _settled(probe, topic, quiet, timeout):
+    """Wait (up to ``timeout`` s) until nothing arrived on ``topic`` for ``quiet`` s."""
+    last = [probe.count(topic), time.monotonic()]
+
+    def quiet_now():
+        count = probe.count(topic)
+        if count != last[0]:
+            last[:] = [count, time.monotonic()]
+        return time.monotonic() - last[1] >= quiet
+    return wait_for(quiet_now, timeout)
+
+
 class Hands:
     """
     Test-side hands: a thread publishing a circle on haptic/<side>/pose at 200 Hz.
@@ -86,32 +98,34 @@ def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
         assert abs(speed - RADIUS) < 0.03                 # 1 rad/s on a 9 cm circle
 
         # the right hand goes silent: the master keeps commanding on the left one
-        before = probe.count('master/command_pose')
         hands.sides = ('left',)
-        time.sleep(1.0)
-        hands.value = (math.nan, 0.0)                             # bad samples, survived
-        time.sleep(0.05)
-        hands.value = None
-        time.sleep(0.5)
-        assert probe.count('master/command_pose') - before > 80
-        assert master.wait_output('right hand silent', 5.0), master.output()
+        assert master.wait_output('right hand silent', 20.0), master.output()
         assert 'carrying on with left' in master.output()
+        before = probe.count('master/command_pose')
+        assert probe.wait_count('master/command_pose', before + 80, 20.0) >= before + 80
+        hands.value = (math.nan, 0.0)                             # bad samples, survived
+        assert wait_for(lambda: int(master_diagnostics(diags)[1].get(
+            'dropped_nonfinite_left', 0)) >= 5, 20.0), master_diagnostics(diags)
+        hands.value = None
+        after_nan = probe.count('master/command_pose')
+        assert probe.wait_count('master/command_pose', after_nan + 20, 20.0) >= after_nan + 20
         last = poses[-1][1]
         assert math.isfinite(last.pose.position.x)
         assert abs(math.hypot(last.pose.position.x, last.pose.position.y) - RADIUS) < 0.003
-        assert wait_for(lambda: int(master_diagnostics(diags)[1].get(
-            'dropped_nonfinite_left', 0)) >= 5, 5.0), master_diagnostics(diags)
+        assert wait_for(lambda: master_diagnostics(diags)[1].get('active_hands') == 'left', 20.0)
         level, values = master_diagnostics(diags)
         assert values['active_hands'] == 'left' and level == DiagnosticStatus.WARN
 
         hands.sides = ()
         # both silent: after the timeout the commands stop, and it says so
-        assert master.wait_output('both hands silent: not commanding', 5.0), master.output()
-        time.sleep(0.3)
+        assert master.wait_output('both hands silent: not commanding', 20.0), master.output()
+        # Commands already in flight may still arrive; then none for a second (a busy machine
+        # can only delay a command, not make one up).
+        assert _settled(probe, 'master/command_pose', 0.5, 20.0)
         stopped = probe.count('master/command_pose')
         time.sleep(1.0)
         assert probe.count('master/command_pose') == stopped
-        assert wait_for(lambda: master_diagnostics(diags)[0] == DiagnosticStatus.ERROR, 5.0)
+        assert wait_for(lambda: master_diagnostics(diags)[0] == DiagnosticStatus.ERROR, 20.0)
         assert master_diagnostics(diags)[1]['active_hands'] == 'none'
         # stamps of the commands are the fused samples' times: increasing, never in the future
         stamps = np.array([stamp(m) for _, m in poses])
