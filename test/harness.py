@@ -165,3 +165,38 @@ def make_test_bag(folder, seconds=5.0, rate=10.0, storage='mcap'):
             data = store.serialize_cdr(string_type(data=f'msg {k}'), 'std_msgs/msg/String')
             writer.write(conn, int(1e9 + k * 1e9 / rate), data)
     return folder
+
+
+def on_disk(bag, topic):
+    """
+    Count the messages of ``topic`` a recording (maybe still running) has put on disk so far.
+
+    A copy of the bag folder is indexed as ``bag_reindex`` does after a SIGKILL; 0 while the
+    storage files are not yet readable.
+    """
+    import shutil
+
+    from ppts_teleop.core.bags import BagError
+    from ppts_teleop.core.bags.reindex import reindex
+
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / 'bag'
+        try:
+            shutil.copytree(bag, copy, ignore=shutil.ignore_patterns('metadata.yaml'))
+            info = reindex(copy)
+        except (BagError, OSError):
+            return 0
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in info['topics_with_message_count']}
+    return counts.get(topic, 0)
+
+
+def wait_on_disk(bag, topic, count, timeout=30.0):
+    """Wait until ``count`` messages of ``topic`` are on disk; return the last count."""
+    last = [0]
+
+    def enough():
+        last[0] = on_disk(bag, topic)
+        return last[0] >= count
+    wait_for(enough, timeout, interval=0.25)
+    return last[0]

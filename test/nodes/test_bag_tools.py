@@ -1,7 +1,7 @@
 """recorder controls and the bag tools through real DDS: SIGKILL + bag_reindex, pause, info."""
 import time
 
-from harness import wait_for
+from harness import wait_for, wait_on_disk
 
 from ppts_teleop.core.bags import BagReader
 
@@ -41,7 +41,8 @@ def test_sigkilled_recording_is_kept_up_to_the_kill_after_reindex(start, tmp_pat
         for k in range(100):
             pub.publish(String(data=f'm{k}'))
             time.sleep(0.01)
-        time.sleep(1.5)                  # several flush periods after the last message
+        # until the recorder has flushed them all (it flushes every 0.25 s), then the kill
+        assert wait_on_disk(bag, '/k/chat', 100) == 100
         rec.proc.kill()
         rec.proc.wait(10)
     assert not (bag / 'metadata.yaml').exists()
@@ -76,6 +77,6 @@ def test_start_paused_records_only_after_resume(start, tmp_path):
         for k in range(30):
             pub.publish(String(data=f'late{k}'))
             time.sleep(0.01)
-        time.sleep(0.5)
+        assert wait_on_disk(bag, '/k/chat', 30) >= 30
         assert rec.interrupt(20.0) == 0
     assert recorded_texts(bag, '/k/chat') == [f'late{k}' for k in range(30)]
