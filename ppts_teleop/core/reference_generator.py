@@ -40,7 +40,11 @@ from ppts_teleop.core.reference import Reference
 
 from scipy.linalg import expm
 
-__all__ = ['ReferenceConfig', 'ReferenceGenerator']
+__all__ = ['DuplicateStamp', 'ReferenceConfig', 'ReferenceGenerator']
+
+
+class DuplicateStamp(DomainError):
+    """A command sample whose stamp equals the newest one's (a repeat, not out of order)."""
 
 
 @dataclass(frozen=True)
@@ -101,6 +105,7 @@ class ReferenceGenerator:
         self.t = None
         self.rejected = 0
         self.out_of_order = 0
+        self.duplicates = 0
         self.stamp_in_use = math.nan
         self._min_delay = 0.0
 
@@ -118,15 +123,20 @@ class ReferenceGenerator:
         """
         Accept the joint-space sample ``q`` (rad) stamped ``stamp`` and received at ``arrival``.
 
-        Raises DomainError for non-finite values or a stamp not newer than the newest one (the
-        sample is then counted and dropped).
+        Raises DomainError for non-finite values or a stamp older than the newest one, and
+        DuplicateStamp (a DomainError) for a stamp equal to it: the same sample again, as a master
+        faster than its device sends. Each is counted apart (``rejected``, ``out_of_order``,
+        ``duplicates``) and dropped.
         """
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.size != self.n or not np.all(np.isfinite(q)) or not (
                 math.isfinite(stamp) and math.isfinite(arrival)):
             self.rejected += 1
             raise DomainError(f'reference sample is not {self.n} finite values: {q.tolist()}')
-        if self._samples and stamp <= self._samples[-1][0]:
+        if self._samples and stamp == self._samples[-1][0]:
+            self.duplicates += 1
+            raise DuplicateStamp(f'sample stamp {stamp:.6f} s repeats the newest one')
+        if self._samples and stamp < self._samples[-1][0]:
             self.out_of_order += 1
             raise DomainError(f'sample stamp {stamp:.6f} s is not newer than '
                               f'{self._samples[-1][0]:.6f} s')

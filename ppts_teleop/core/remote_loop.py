@@ -22,13 +22,18 @@ from ppts_teleop.core.controller_practical import PracticalConfig, PracticalCont
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
 from ppts_teleop.core.reference import Reference
-from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
+from ppts_teleop.core.reference_generator import (DuplicateStamp, ReferenceConfig,
+                                                  ReferenceGenerator)
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.scara import Scara, WorkspaceMap
 from ppts_teleop.core.trigger import make_trigger
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
 
-__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict']
+__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'OTHER_CLOCK']
+
+# s: a device -> effort latency this large is two clocks' offset (bag time against the wall
+# clock: decades), not a delay: such figures are not measurable on one clock.
+OTHER_CLOCK = 3600.0
 
 
 def controller_dict(p):
@@ -61,6 +66,8 @@ class RunStats:
         self.nan_drops = 0
         self.ik_clamps = 0
         self.out_of_order = 0
+        self.duplicates = 0              # same stamp as the newest: a repeat (slow device)
+        self.latency_other_clock = 0     # commands whose stamps are on another clock
         self.feedback_rejected = 0
         self.skipped_periods = 0
         self.z1_max_after_T = 0.0
@@ -174,6 +181,9 @@ class RemoteLoop:
                       f'clamped to {np.round(result.reached, 4).tolist()} m')
         try:
             self.reference.add_sample(stamp, now, result.q)
+        except DuplicateStamp as exc:
+            self.stats.duplicates += 1
+            return PoseResult(False, result.clamped, str(exc))
         except DomainError as exc:
             self.stats.out_of_order += 1
             return PoseResult(False, result.clamped, str(exc))
@@ -247,8 +257,26 @@ class RemoteLoop:
             self.sent.append((now, u.copy()))
             self.stats.commands_sent += 1
             self.trigger_totals += fired
-            self.stats.latency.append(now - self.reference.stamp_in_use)
+            self._record_latency(now, decision)
         return tick
+
+    def _record_latency(self, now, decision):
+        """
+        Keep device sample -> effort command (s) of a command sent on a fresh command.
+
+        Periods with a stale command (none newer than ``command_timeout``) are left out: their
+        figure is the age of the held pose, not a latency. A figure beyond ``OTHER_CLOCK`` s
+        means the stamps are on another clock (a bag's time, this node on the wall clock): it is
+        counted, not kept, and the percentiles are then NaN (see :meth:`summary`).
+        """
+        if decision.hold_reference or \
+                now - self.watchdog.last_command > self.watchdog.config.command_timeout:
+            return
+        latency = now - self.reference.stamp_in_use
+        if abs(latency) >= OTHER_CLOCK:
+            self.stats.latency_other_clock += 1
+        else:
+            self.stats.latency.append(latency)
 
     def _check_measured(self):
         """
@@ -314,6 +342,10 @@ class RemoteLoop:
             'ik_clamps': s.ik_clamps,
             'nan_drops': s.nan_drops,
             'out_of_order_drops': s.out_of_order,
+            'duplicate_drops': s.duplicates,
+            'e2e_latency_other_clock': s.latency_other_clock,
+            'e2e_latency_note': ('not measurable: command stamps on another clock than this '
+                                 'node' if s.latency_other_clock and not s.latency else ''),
             'feedback_rejected': s.feedback_rejected,
             'stale_command_entries': self.watchdog.entered[WatchdogState.STALE_COMMAND],
             'stale_feedback_entries': self.watchdog.entered[WatchdogState.STALE_FEEDBACK],

@@ -224,7 +224,8 @@ class Remote(Node):
         if not result.accepted:
             self.get_logger().warn(
                 f'dropped command pose: {result.reason} ({stats.nan_drops} non-finite, '
-                f'{stats.out_of_order} out of order so far)', throttle_duration_sec=1.0)
+                f'{stats.out_of_order} out of order, {stats.duplicates} repeated so far)',
+                throttle_duration_sec=1.0)
 
     def on_joint_state(self, msg):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""

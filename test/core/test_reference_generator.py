@@ -4,7 +4,8 @@ import math
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError, DomainError
-from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
+from ppts_teleop.core.reference_generator import (DuplicateStamp, ReferenceConfig,
+                                                  ReferenceGenerator)
 
 import pytest
 
@@ -113,9 +114,13 @@ def test_bad_samples_are_domain_errors_and_counted():
     with pytest.raises(DomainError):
         gen.add_sample(0.0, 0.1, [math.nan, 0.0])
     gen.add_sample(0.0, 0.1, [0.1, 0.2])
-    with pytest.raises(DomainError):
+    with pytest.raises(DuplicateStamp):                 # the same stamp again: a repeat
         gen.add_sample(0.0, 0.2, [0.1, 0.2])
-    assert gen.rejected == 1 and gen.out_of_order == 1
+    gen.add_sample(0.01, 0.2, [0.1, 0.2])
+    with pytest.raises(DomainError) as older:            # an older stamp: out of order
+        gen.add_sample(0.005, 0.21, [0.1, 0.2])
+    assert not isinstance(older.value, DuplicateStamp)
+    assert gen.rejected == 1 and gen.out_of_order == 1 and gen.duplicates == 1
     assert np.allclose(gen.step(0.2).x1d, [0.1, 0.2])
 
 

@@ -87,9 +87,9 @@ def test_plays_everything_identically_with_clock_at_rate(start, tmp_path):
         launched = time.time()
         player = start('bag_player', [bag, '--rate', '2.0', '--clock', '50', *PLAY])
         assert player.wait(60) == 0, player.output()
-        wait_for(lambda: len(raw_poses) >= 100 and len(chats) >= 20, 5.0)
+        wait_for(lambda: len(raw_poses) >= 100 and len(chats) >= 20 and len(written) >= 100,
+                 5.0)
         out = player.output()
-    poses = [(t, deserialize_message(data, PoseStamped)) for t, data in raw_poses]
     assert 'counts match the metadata' in out and 'Playback finished: 120 messages' in out
     assert '/p/pose: 100' in out and '/p/chat: 20' in out
     # Identical bytes, in order.
@@ -102,7 +102,7 @@ def test_plays_everything_identically_with_clock_at_rate(start, tmp_path):
     # --delay (0.5 s) from its launch, and writes a message of bag time t (or /clock value t)
     # no sooner than (t - T0) / rate after that; DDS source timestamps are the player's
     # system-clock write times (1 ms for the slew of that clock against its monotonic one).
-    assert wait_for(lambda: len(written) >= 100, 5.0)
+    assert len(written) == 100
     for bucket, bag_s in ((written, [stamp_ns(m) * 1e-9 for _, m in written]),
                           (clock, [m.clock.sec + m.clock.nanosec * 1e-9 for _, m in clock])):
         early = launched + 0.5 + (np.array(bag_s) - T0 / 1e9) / 2.0 - \
@@ -113,6 +113,7 @@ def test_plays_everything_identically_with_clock_at_rate(start, tmp_path):
     assert values.min() == pytest.approx(T0 / 1e9, abs=0.05)
     assert values.max() == pytest.approx(T0 / 1e9 + 1.98, abs=0.03)
     assert np.all(np.diff(values) >= 0)
+
 
 def test_topics_remap_and_start_offset(start, tmp_path):
     bag = tmp_path / 'b'
