@@ -8,7 +8,7 @@ STAMPS := .stamps
 # The venv is itself an ament prefix (the ros-jazzy-* wheels install there).
 ROS_ENV := export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source install/setup.bash;
 
-.PHONY: all setup build demo demo-two-host demo-two-host-tls test test-fast lint bench paper-results bags clean
+.PHONY: all setup build demo demo-two-host demo-two-host-tls test test-fast test-stress lint bench paper-results bags clean
 
 all: build
 
@@ -46,10 +46,16 @@ demo-two-host-tls: build
 	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --two-host --tls --out report/two_host_tls
 
 test: build
-	$(ROS_ENV) $(PY) -m pytest -q -p no:cacheprovider test
+	$(ROS_ENV) $(PY) -m pytest -q -p no:cacheprovider test $(PYTEST_ARGS)
 
 test-fast: build
 	$(ROS_ENV) $(PY) -m pytest -q -p no:cacheprovider -m "not slow" test
+
+# `make test` RUNS times (default 5) in a clean clone of HEAD while one core is kept busy;
+# prints the pass count (scripts/test_stress.sh). About 5 min a run on 2 cores. PYTEST_ARGS
+# (also for `make test`) passes options to pytest, e.g. PYTEST_ARGS='--deselect test/x.py'.
+test-stress:
+	scripts/test_stress.sh $(or $(RUNS),5)
 
 # The static checks alone (they also run in `make test`): ROS's style defaults, then the types.
 lint:
