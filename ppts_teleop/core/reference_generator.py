@@ -40,11 +40,15 @@ from ppts_teleop.core.reference import Reference
 
 from scipy.linalg import expm
 
-__all__ = ['DuplicateStamp', 'ReferenceConfig', 'ReferenceGenerator']
+__all__ = ['DuplicateStamp', 'FutureStamp', 'ReferenceConfig', 'ReferenceGenerator']
 
 
 class DuplicateStamp(DomainError):
     """A command sample whose stamp equals the newest one's (a repeat, not out of order)."""
+
+
+class FutureStamp(DomainError):
+    """A command sample stamped ahead of the link: sooner than the link's delay allows."""
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,9 @@ class ReferenceConfig:
     (rad/s^2) bounds per joint; ``lead`` playback margin added to the minimum delay (s);
     ``latency_window`` samples over which the minimum delay is taken; ``max_catch_up`` largest
     time (s) one call of :meth:`ReferenceGenerator.step` integrates (a late caller does not
-    replay an unbounded backlog).
+    replay an unbounded backlog); ``max_stamp_lead`` how much sooner than the link's minimum
+    delay a sample may arrive (s) before its stamp counts as from the future (a clock error:
+    accepted, it would make every later sample look out of order).
     """
 
     dt: float = 1e-3
@@ -66,9 +72,10 @@ class ReferenceConfig:
     lead: float = 0.01
     latency_window: int = 200
     max_catch_up: float = 0.05
+    max_stamp_lead: float = 1.0
 
     def __post_init__(self):
-        for name in ('dt', 'omega', 'v_max', 'a_max', 'max_catch_up'):
+        for name in ('dt', 'omega', 'v_max', 'a_max', 'max_catch_up', 'max_stamp_lead'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'reference {name} must be finite and > 0, got {value}')
@@ -106,6 +113,7 @@ class ReferenceGenerator:
         self.rejected = 0
         self.out_of_order = 0
         self.duplicates = 0
+        self.future = 0
         self.stamp_in_use = math.nan
         self._min_delay = 0.0
 
@@ -125,8 +133,9 @@ class ReferenceGenerator:
 
         Raises DomainError for non-finite values or a stamp older than the newest one, and
         DuplicateStamp (a DomainError) for a stamp equal to it: the same sample again, as a master
-        faster than its device sends. Each is counted apart (``rejected``, ``out_of_order``,
-        ``duplicates``) and dropped.
+        faster than its device sends; FutureStamp for one that arrived sooner than the link's
+        minimum delay less ``max_stamp_lead``. Each is counted apart (``rejected``,
+        ``out_of_order``, ``duplicates``, ``future``) and dropped.
         """
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.size != self.n or not np.all(np.isfinite(q)) or not (
@@ -136,6 +145,10 @@ class ReferenceGenerator:
         if self._samples and stamp == self._samples[-1][0]:
             self.duplicates += 1
             raise DuplicateStamp(f'sample stamp {stamp:.6f} s repeats the newest one')
+        if self._samples and arrival - stamp < self._min_delay - self.config.max_stamp_lead:
+            self.future += 1
+            lead = self._min_delay - (arrival - stamp)
+            raise FutureStamp(f'sample stamp {stamp:.6f} s is {lead:.3f} s ahead of the link')
         if self._samples and stamp < self._samples[-1][0]:
             self.out_of_order += 1
             raise DomainError(f'sample stamp {stamp:.6f} s is not newer than '

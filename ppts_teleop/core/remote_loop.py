@@ -22,7 +22,7 @@ from ppts_teleop.core.controller_practical import PracticalConfig, PracticalCont
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
 from ppts_teleop.core.reference import Reference
-from ppts_teleop.core.reference_generator import (DuplicateStamp, ReferenceConfig,
+from ppts_teleop.core.reference_generator import (DuplicateStamp, FutureStamp, ReferenceConfig,
                                                   ReferenceGenerator)
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.scara import Scara, WorkspaceMap
@@ -67,6 +67,7 @@ class RunStats:
         self.ik_clamps = 0
         self.out_of_order = 0
         self.duplicates = 0              # same stamp as the newest: a repeat (slow device)
+        self.future_stamps = 0           # stamped ahead of the link's delay (a clock error)
         self.latency_other_clock = 0     # commands whose stamps are on another clock
         self.feedback_rejected = 0
         self.skipped_periods = 0
@@ -183,6 +184,9 @@ class RemoteLoop:
             self.reference.add_sample(stamp, now, result.q)
         except DuplicateStamp as exc:
             self.stats.duplicates += 1
+            return PoseResult(False, result.clamped, str(exc))
+        except FutureStamp as exc:
+            self.stats.future_stamps += 1
             return PoseResult(False, result.clamped, str(exc))
         except DomainError as exc:
             self.stats.out_of_order += 1
@@ -343,6 +347,7 @@ class RemoteLoop:
             'nan_drops': s.nan_drops,
             'out_of_order_drops': s.out_of_order,
             'duplicate_drops': s.duplicates,
+            'future_stamp_drops': s.future_stamps,
             'e2e_latency_other_clock': s.latency_other_clock,
             'e2e_latency_note': ('not measurable: command stamps on another clock than this '
                                  'node' if s.latency_other_clock and not s.latency else ''),

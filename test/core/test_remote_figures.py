@@ -70,3 +70,15 @@ def test_stamps_on_another_clock_are_not_a_latency(remote_params):
     assert math.isnan(summary['e2e_latency_p50']) and math.isnan(summary['e2e_latency_p99'])
     assert 'another clock' in summary['e2e_latency_note']
     assert OTHER_CLOCK < 1e8
+
+
+def test_a_stamp_from_the_future_is_dropped_and_the_link_carries_on(remote_params):
+    """One pose stamped 100 s ahead: dropped and counted; the following ones still count."""
+    loop = RemoteLoop(remote_params)
+    for k in range(5):
+        assert loop.on_pose(0.5 + 0.01 * k, 0.01 * k, [0.05, 0.0, 0.0]).accepted
+    future = loop.on_pose(0.56, 100.0, [0.05, 0.0, 0.0])
+    assert not future.accepted and 'ahead of the link' in future.reason
+    assert loop.on_pose(0.57, 0.07, [0.05, 0.0, 0.0]).accepted
+    summary = loop.summary()
+    assert summary['future_stamp_drops'] == 1 and summary['out_of_order_drops'] == 0
