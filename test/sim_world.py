@@ -38,14 +38,18 @@ class SimWorld:
     Test-side /clock and 'relay output': the clock in 1 ms steps, delayed circle poses.
 
     Poses are sampled every 10 ms of simulated time, stamped DELAY earlier, and published 0-3
-    steps late (seeded jitter). ``mode``: 'circle', 'nan', 'far' (outside the workspace), 'off'.
+    steps late (seeded jitter). ``mode``: 'circle', 'nan', 'far' (outside the workspace), 'off',
+    'pause' (no poses, and the circle's phase stands still, so that it resumes where it stopped).
     With ``lockstep`` the clock advances only once scara_sim has published the state of the
     current step (or LOCKSTEP_WAIT passed), so a descheduled simulator does not fall behind.
     """
 
-    def __init__(self, probe, seed=7):
+    def __init__(self, probe, seed=7, topic='delayed/command_pose', stamp_lag=DELAY):
         self.clock_pub = probe.publisher('/clock', Clock, qos=10)
-        self.pose_pub = probe.publisher('delayed/command_pose', PoseStamped, qos=100)
+        self.pose_pub = probe.publisher(topic, PoseStamped, qos=100)
+        self.stamp_lag_ns = int(stamp_lag * 1e9)
+        self.paused_ns = 0          # time spent in mode 'pause': the circle's phase stands still
+        self.last_stamp_ns = None   # stamp of the newest pose published
         self.rng = np.random.default_rng(seed)
         self.mode = 'circle'
         self.sent = {'circle': 0, 'nan': 0, 'far': 0}
@@ -67,7 +71,7 @@ class SimWorld:
         msg = PoseStamped()
         msg.header.frame_id = 'master'
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10 ** 9)
-        phase = 2 * math.pi * (stamp_ns * 1e-9 % PERIOD) / PERIOD
+        phase = 2 * math.pi * ((stamp_ns - self.paused_ns) * 1e-9 % PERIOD) / PERIOD
         x, y = RADIUS * math.cos(phase), RADIUS * math.sin(phase)
         if mode == 'nan':
             x = math.nan
@@ -87,13 +91,17 @@ class SimWorld:
             clock.clock.sec, clock.clock.nanosec = divmod(self.now_ns, 10 ** 9)
             self.clock_pub.publish(clock)
             mode = self.mode
-            if step % 10 == 0 and mode != 'off':
+            if mode == 'pause':
+                self.paused_ns += STEP_NS
+            if step % 10 == 0 and mode not in ('off', 'pause'):
                 late = int(self.rng.integers(0, 4))
-                pose = self._pose(self.now_ns - int(DELAY * 1e9), mode)
+                pose = self._pose(self.now_ns - self.stamp_lag_ns, mode)
                 self._pending.append((step + late, pose))
                 self.sent[mode] += 1
             while self._pending and self._pending[0][0] <= step:
-                self.pose_pub.publish(self._pending.pop(0)[1])
+                pose = self._pending.pop(0)[1]
+                self.pose_pub.publish(pose)
+                self.last_stamp_ns = _stamp_ns(pose)
             next_t += WALL_PER_STEP
             time.sleep(max(0.0, next_t - time.monotonic()))
             if self.lockstep:
@@ -113,7 +121,7 @@ class SimWorld:
 
     def pose(self, x, y, stamp_ns=None):
         """Return a command pose at (x, y) m stamped ``stamp_ns`` (default: now - DELAY)."""
-        msg = self._pose(self.now_ns - int(DELAY * 1e9), 'circle')
+        msg = self._pose(self.now_ns - self.stamp_lag_ns, 'circle')
         if stamp_ns is not None:
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10 ** 9)
         msg.pose.position.x, msg.pose.position.y = x, y

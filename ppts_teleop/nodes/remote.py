@@ -232,6 +232,9 @@ class Remote(Node):
         now = self._now()
         try:
             names = msg.name
+            if len(msg.position) != len(names or JOINT_NAMES) or \
+                    len(msg.velocity) != len(msg.position):
+                raise IndexError('joint state arrays of the wrong length')
             if names != self._names:
                 self._index = [names.index(name) for name in JOINT_NAMES] if names else [0, 1]
                 self._names = names
@@ -332,6 +335,10 @@ class Remote(Node):
         summary['lockstep_late_periods'] = 0 if closed is None else closed.late_periods
         summary['lockstep_dropped_periods'] = 0 if closed is None else closed.dropped_periods
         summary['deadline_misses'] = self.deadlines.misses
+        # More than one publisher on an input (a second master or simulator): reported.
+        summary['command_publishers'] = self.count_publishers(self.pose_sub.topic_name)
+        summary['feedback_publishers'] = 1 if self.state_sub is None else \
+            self.count_publishers(self.state_sub.topic_name)
         if closed is not None:  # the loop's own periods are on the grid: the timer's here
             summary['timer_period_p50'] = RunStats.percentile(self.tick_periods, 50)
             summary['timer_period_p99'] = RunStats.percentile(self.tick_periods, 99)
@@ -343,10 +350,13 @@ class Remote(Node):
         self.summary_pub.publish(String(data=json.dumps(_strict_json(summary))))
         status = DiagnosticStatus(name=f'{self.get_name()}: controller', hardware_id='remote')
         state = self.loop.watchdog.state
-        bad = summary['constraint_violations'] > 0 or state in (
+        crowded = [f'{summary[k]} publishers on {topic}' for k, topic in (
+            ('command_publishers', 'delayed/command_pose'),
+            ('feedback_publishers', 'joint_states')) if summary[k] > 1]
+        bad = summary['constraint_violations'] > 0 or bool(crowded) or state in (
             WatchdogState.STALE_COMMAND, WatchdogState.STALE_FEEDBACK)
         status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
-        status.message = state.name
+        status.message = ', '.join([state.name, *crowded])
         status.values = [KeyValue(key=k, value=str(v)) for k, v in summary.items()]
         out = DiagnosticArray(status=[status])
         out.header.stamp = self.get_clock().now().to_msg()

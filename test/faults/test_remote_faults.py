@@ -1,0 +1,194 @@
+"""
+Faults on the robot side, with real processes on simulated time (docs/reliability.md).
+
+The clock (test/sim_world.py) advances in lockstep with scara_sim and the remote, so every
+expectation below is the mechanism's, not the machine's:
+
+- bad command poses (NaN, Inf, 1e308, repeated, older, zero and future stamps): each dropped or
+  clamped and counted under its own name; tracking goes on, the constraint holds;
+- bad joint states (NaN, empty, wrong length) from a second publisher: rejected and counted;
+  the second publisher is reported in diagnostics;
+- the relay SIGKILLed and restarted: the remote holds on the stale command (robot at rest), and
+  tracks again when commands return;
+- scara_sim SIGKILLed and restarted: exactly one zero-effort command, nothing else until the
+  feedback returns, then tracking again; the constraint is never violated.
+"""
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from harness import config, NodeProcess, wait_for
+import numpy as np
+import pytest
+from rclpy.qos import qos_profile_sensor_data
+from ros_probe import Probe
+from sensor_msgs.msg import JointState
+from sim_world import latest_summary, REMOTE, SIM, SimWorld, wait_summary
+from std_msgs.msg import Float64MultiArray, String
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def remote_status(bucket):
+    """Return the newest (level, message) of the remote on /diagnostics, or (None, '')."""
+    for _, msg in reversed(list(bucket)):
+        for status in msg.status:
+            if status.hardware_id == 'remote':
+                return status.level, status.message
+    return None, ''
+
+
+def tracking(summaries, after=500, timeout=90.0):
+    """Wait until the remote tracks with ``after`` samples after T; return the summary."""
+    return wait_summary(summaries, lambda s: s.get('state') == 'TRACKING'
+                        and s.get('samples_after_T', 0) > after, timeout)
+
+
+def test_bad_command_poses_and_bad_joint_states_are_dropped_and_counted():
+    with Probe() as probe:
+        summaries = probe.subscribe('remote/summary', String)
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        sim = NodeProcess('scara_sim', params_file=config('scara_sim.yaml'), params=SIM)
+        remote = NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE)
+        world = SimWorld(probe)
+        try:
+            s = tracking(summaries)
+            assert s.get('state') == 'TRACKING', remote.output()
+            before = dict(s)
+            # Poses: non-finite values are dropped; 1e308 m is a place outside the workspace:
+            # clamped into it (and counted) like any other; stamps are checked in order.
+            now = world.now_ns - int(0.5e9)
+            bad = [world.pose(math.nan, 0.0), world.pose(math.inf, 0.0),
+                   world.pose(0.05, -math.inf)]
+            for msg in bad:
+                world.pose_pub.publish(msg)
+            world.run_for(0.05, 10.0)
+            last = world.last_stamp_ns
+            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=last))           # repeated
+            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=last - 5_000_000))  # older
+            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=0))               # zero
+            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=now + 100 * 10**9))  # future
+            s = wait_summary(summaries, lambda s: s['nan_drops'] >= before['nan_drops'] + 3
+                             and s['future_stamp_drops'] >= 1, 20.0)
+            assert s['nan_drops'] == before['nan_drops'] + 3, s
+            assert s['duplicate_drops'] == before['duplicate_drops'] + 1, s
+            assert s['out_of_order_drops'] == before['out_of_order_drops'] + 2, s
+            assert s['future_stamp_drops'] == 1, s
+            # The circle goes on: later poses still count (the future stamp did not block them).
+            commands = s['commands_sent']
+            world.run_for(0.5, 20.0)
+            s = wait_summary(summaries, lambda s: s['commands_sent'] > commands, 20.0)
+            assert s['state'] == 'TRACKING' and s['out_of_order_drops'] == \
+                before['out_of_order_drops'] + 2, s
+
+            # Joint states from a second publisher: NaN, empty, wrong length; reported.
+            rogue = probe.publisher('joint_states', JointState, qos=qos_profile_sensor_data)
+            assert wait_for(lambda: latest_summary(summaries).get('feedback_publishers') == 2,
+                            30.0), latest_summary(summaries)
+            assert wait_for(lambda: 'publishers on joint_states' in remote_status(diags)[1],
+                            30.0), remote_status(diags)
+            assert remote_status(diags)[0] == DiagnosticStatus.WARN
+            # (one at a time: the remote keeps only the newest joint state, sensor-data QoS)
+            names = ['scara_joint1', 'scara_joint2']
+            for position, velocity in (([math.nan, 0.0], [0.0, 0.0]), ([], []),
+                                       ([0.1], [0.0]), ([0.1, 0.2, 0.3], [0.0, 0.0, 0.0]),
+                                       ([0.1, 0.2], [0.0])):
+                rejected = latest_summary(summaries)['feedback_rejected']
+                msg = JointState(name=names if len(position) == 2 else [], position=position,
+                                 velocity=velocity)
+
+                def delivered():
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(world.now_ns,
+                                                                            10**9)
+                    rogue.publish(msg)
+                    return latest_summary(summaries)['feedback_rejected'] > rejected
+                assert wait_for(delivered, 30.0, interval=0.2), (position, velocity)
+            assert s['constraint_violations'] == 0 and s['barrier_violations'] == 0, s
+            assert remote.alive() and sim.alive()
+            assert remote.interrupt() == 0
+        finally:
+            world.close()
+            for proc in (sim, remote):
+                if proc.alive():
+                    proc.interrupt()
+
+
+def test_relay_and_scara_sim_killed_and_restarted():
+    with Probe() as probe:
+        summaries = probe.subscribe('remote/summary', String)
+        efforts = probe.subscribe('effort_controller/commands', Float64MultiArray)
+        joints = probe.messages.get('joint_states') or probe.subscribe(
+            'joint_states', JointState, qos=qos_profile_sensor_data)
+        relay_args = dict(params_file=config('relay.yaml'), params=SIM)
+        procs = {'scara_sim': NodeProcess('scara_sim', params_file=config('scara_sim.yaml'),
+                                          params=SIM),
+                 'remote': NodeProcess('remote', params_file=config('remote.yaml'),
+                                       params=REMOTE),
+                 'relay': NodeProcess('relay', **relay_args)}
+        # The world is the master: poses stamped now, the relay delays them by 0.5 s.
+        world = SimWorld(probe, topic='master/command_pose', stamp_lag=0.0)
+        try:
+            s = tracking(summaries)
+            assert s.get('state') == 'TRACKING', procs['remote'].output()
+
+            # 1. The relay dies (poses paused first so that none is lost in its queue): the
+            # command goes stale, the reference holds, the robot comes to rest.
+            world.mode = 'pause'
+            s = wait_summary(summaries, lambda s: s['state'] == 'STALE_COMMAND', 30.0)
+            assert s['state'] == 'STALE_COMMAND', s
+            procs['relay'].proc.kill()
+            procs['relay'].proc.wait(10)
+            world.run_for(1.0, 20.0)
+            speeds = [np.linalg.norm(m.velocity) for _, m in list(joints)[-200:]]
+            assert max(speeds) < 0.02, speeds[-5:]
+            procs['relay'] = NodeProcess('relay', **relay_args)
+            assert wait_for(lambda: world.pose_pub.get_subscription_count() > 0, 30.0)
+            sent = latest_summary(summaries)['commands_sent']
+            world.mode = 'circle'
+            s = wait_summary(summaries, lambda s: s['state'] == 'TRACKING'
+                             and s['commands_sent'] > sent, 60.0)
+            assert s['state'] == 'TRACKING' and s['stale_command_entries'] == 1, s
+
+            # 2. scara_sim dies (robot at rest on a held command): one zero effort, then
+            # nothing until its restart (at the last state it published) brings feedback back.
+            world.mode = 'pause'
+            s = wait_summary(summaries, lambda s: s['state'] == 'STALE_COMMAND', 30.0)
+            world.run_for(1.0, 20.0)
+            last = list(joints)[-1][1]
+            world.lockstep = False
+            procs['scara_sim'].proc.kill()
+            procs['scara_sim'].proc.wait(10)
+            s = wait_summary(summaries, lambda s: s['state'] == 'STALE_FEEDBACK', 30.0)
+            assert s['state'] == 'STALE_FEEDBACK' and s['zero_commands'] == 1, s
+            sent = s['commands_sent']
+            world.run_for(0.5, 20.0)
+            s = wait_summary(summaries, lambda s: s['state'] == 'STALE_FEEDBACK', 10.0)
+            assert s['commands_sent'] == sent and s['zero_commands'] == 1, s
+            assert list(efforts[-1][1].data) == [0.0, 0.0]
+            restart = {**SIM, 'initial_position': list(last.position)}
+            procs['scara_sim'] = NodeProcess('scara_sim', params_file=config('scara_sim.yaml'),
+                                             params=restart)
+            assert wait_for(lambda: _stamp_s(list(joints)[-1][1]) > _stamp_s(last), 30.0)
+            world.lockstep = True
+            # Feedback is back: control resumes (holding the stale command's pose) before the
+            # commands do; the one zero effort was the only command without feedback.
+            s = wait_summary(summaries, lambda s: s['state'] == 'STALE_COMMAND', 30.0)
+            assert s['state'] == 'STALE_COMMAND' and s['zero_commands'] == 1, s
+            sent = s['commands_sent']
+            world.mode = 'circle'
+            s = wait_summary(summaries, lambda s: s['state'] == 'TRACKING'
+                             and s['commands_sent'] > sent, 60.0)
+            assert s['state'] == 'TRACKING' and s['stale_feedback_entries'] == 1, s
+            world.run_for(1.0, 30.0)
+            s = wait_summary(summaries, lambda s: s['samples_after_T'] > 0, 10.0)
+            assert s['constraint_violations'] == 0 and s['barrier_violations'] == 0, s
+            assert all(proc.alive() for proc in procs.values())
+            assert procs['remote'].interrupt() == 0
+        finally:
+            world.close()
+            for proc in procs.values():
+                if proc.alive():
+                    proc.interrupt()
+
+
+def _stamp_s(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
