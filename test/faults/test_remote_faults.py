@@ -118,7 +118,7 @@ def test_relay_and_scara_sim_killed_and_restarted():
         efforts = probe.subscribe('effort_controller/commands', Float64MultiArray)
         joints = probe.messages.get('joint_states') or probe.subscribe(
             'joint_states', JointState, qos=qos_profile_sensor_data)
-        relay_args = dict(params_file=config('relay.yaml'), params=SIM)
+        relay_args = {'params_file': config('relay.yaml'), 'params': SIM}
         procs = {'scara_sim': NodeProcess('scara_sim', params_file=config('scara_sim.yaml'),
                                           params=SIM),
                  'remote': NodeProcess('remote', params_file=config('remote.yaml'),
