@@ -59,7 +59,8 @@ SIDES = ('left', 'right')
 _I3 = np.eye(3)
 # Longest time step (s) one sample may weigh in the relative-offset average (a 50 Hz sample).
 _MAX_LEARN_STEP_S = 0.02
-_COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order')
+_COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order',
+             'dropped_out_of_range')
 
 Vector = npt.NDArray[np.float64]
 # (t before, x, P) of the filter before a sample was fused
@@ -89,6 +90,8 @@ class FusionConfig:
     :param estimate_relative_offset: learn the left-right offset online (see module docstring).
     :param bias_tau: time constant of that estimate (s).
     :param initial_velocity_std: prior velocity std when the filter (re)starts (m/s).
+    :param max_position: largest plausible |coordinate| of a device sample (m); beyond it (a
+        sensor fault, e.g. 1e308) the sample is dropped, not fused.
 
     """
 
@@ -102,12 +105,13 @@ class FusionConfig:
     estimate_relative_offset: bool = True
     bias_tau: float = 2.0
     initial_velocity_std: float = 0.5
+    max_position: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'offset_left', _vec3('offset_left', self.offset_left))
         object.__setattr__(self, 'offset_right', _vec3('offset_right', self.offset_right))
         positive = ('noise_left', 'noise_right', 'accel_psd', 'hand_timeout', 'bias_tau',
-                    'initial_velocity_std')
+                    'initial_velocity_std', 'max_position')
         for name in positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -180,6 +184,9 @@ class HandFusion:
         z = np.asarray(position, dtype=float).reshape(-1)
         if z.shape != (3,) or not np.all(np.isfinite(z)) or not math.isfinite(stamp_s):
             counts['dropped_nonfinite'] += 1
+            return False
+        if float(np.abs(z).max()) > self.config.max_position:
+            counts['dropped_out_of_range'] += 1
             return False
         stamp = float(stamp_s)
         last = self._last[side]
