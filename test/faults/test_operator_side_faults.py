@@ -1,0 +1,99 @@
+"""
+Faults on the operator side and on the robot's effort input, real processes (docs/reliability.md).
+
+- effort commands that are not torques (NaN, Inf, empty, wrong length): rejected and counted by
+  scara_sim, the held command is kept; 1e308 N m is a torque beyond the actuators: clipped to
+  the effort limits and counted as saturated;
+- a hand SIGKILLed: the master carries on with the other (reported), and fuses both again once
+  it is restarted; the master SIGKILLed: its commands stop, and resume when it is restarted.
+
+Only deadline-bounded waits on conditions: nothing here depends on how busy the machine is.
+"""
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from harness import config, NodeProcess, wait_for
+import numpy as np
+import pytest
+from ros_probe import Probe
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def diagnostics_of(bucket, hardware_id):
+    """Return the newest key -> value of ``hardware_id`` on /diagnostics ({} if none)."""
+    for _, msg in reversed(list(bucket)):
+        for status in msg.status:
+            if status.hardware_id == hardware_id:
+                return {kv.key: kv.value for kv in status.values}
+    return {}
+
+
+def test_effort_commands_that_are_not_torques():
+    with Probe() as probe, NodeProcess('scara_sim', params_file=config('scara_sim.yaml')) as sim:
+        states = probe.subscribe('joint_states', JointState)
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        pub = probe.publisher('effort_controller/commands', Float64MultiArray)
+
+        def held(effort):
+            pub.publish(Float64MultiArray(data=effort))
+            return bool(states) and np.allclose(states[-1][1].effort, effort)
+        assert wait_for(lambda: held([1.0, -0.5]), 30.0, interval=0.2), sim.output()
+        for bad in ([math.nan, 0.0], [math.inf, 0.0], [0.0, -math.inf], [], [1.0, 2.0, 3.0]):
+            pub.publish(Float64MultiArray(data=bad))
+        assert wait_for(lambda: diagnostics_of(diags, 'scara_sim').get('commands_rejected')
+                        == '5', 30.0), diagnostics_of(diags, 'scara_sim')
+        assert np.allclose(states[-1][1].effort, [1.0, -0.5])
+        saturated = int(diagnostics_of(diags, 'scara_sim').get('saturated_commands', 0))
+        pub.publish(Float64MultiArray(data=[1e308, -1e308]))
+        assert wait_for(lambda: np.allclose(states[-1][1].effort, [40.0, -20.0]), 30.0)
+        assert wait_for(lambda: int(diagnostics_of(diags, 'scara_sim').get(
+            'saturated_commands', 0)) == saturated + 1, 30.0)
+        assert sim.alive()
+        assert sim.interrupt() == 0
+
+
+def hand(side):
+    """Start the simulated device of ``side`` as the demo does."""
+    return NodeProcess('haptic_device', params_file=config('haptic_device.yaml'),
+                       ros_args=['-r', f'__node:=haptic_{side}'], params={'side': side})
+
+
+def test_a_hand_and_the_master_killed_and_restarted():
+    with Probe() as probe:
+        poses = probe.subscribe('master/command_pose', PoseStamped)
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        procs = {'left': hand('left'), 'right': hand('right'),
+                 'master': NodeProcess('master', params_file=config('master.yaml'))}
+
+        def active():
+            return diagnostics_of(diags, 'master').get('active_hands')
+        try:
+            assert wait_for(lambda: active() == 'left,right', 60.0), procs['master'].output()
+            procs['right'].proc.kill()
+            procs['right'].proc.wait(10)
+            assert wait_for(lambda: active() == 'left', 30.0), active()
+            count = probe.count('master/command_pose')
+            assert probe.wait_count('master/command_pose', count + 50, 30.0) >= count + 50
+            procs['right'] = hand('right')
+            assert wait_for(lambda: active() == 'left,right', 60.0), active()
+
+            procs['master'].proc.kill()
+            procs['master'].proc.wait(10)
+            # Commands stop (nothing publishes them): the count stays put once in-flight ones
+            # have arrived.
+            count = probe.count('master/command_pose')
+            assert not wait_for(lambda: probe.count('master/command_pose') > count + 5, 2.0)
+            procs['master'] = NodeProcess('master', params_file=config('master.yaml'))
+            count = probe.count('master/command_pose')
+            assert probe.wait_count('master/command_pose', count + 50, 60.0) >= count + 50
+            assert all(math.isfinite(m.pose.position.x) for _, m in list(poses)[-50:])
+            assert all(proc.alive() for proc in procs.values())
+            assert procs['master'].interrupt() == 0
+        finally:
+            for proc in procs.values():
+                if proc.alive():
+                    proc.interrupt()
