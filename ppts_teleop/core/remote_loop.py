@@ -25,11 +25,13 @@ from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import (DuplicateStamp, FutureStamp, ReferenceConfig,
                                                   ReferenceGenerator)
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+from ppts_teleop.core.safety import CommandLimits, Deadman, SafetyConfig
 from ppts_teleop.core.scara import Scara, WorkspaceMap
 from ppts_teleop.core.trigger import make_trigger
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
 
-__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'OTHER_CLOCK']
+__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'OTHER_CLOCK',
+           'safety_config']
 
 # s: a device -> effort latency this large is two clocks' offset (bag time against the wall
 # clock: decades), not a delay: such figures are not measurable on one clock.
@@ -51,6 +53,15 @@ def controller_dict(p):
         d['alpha'] = p['alpha']
     d.update(json.loads(p['controller']))
     return d
+
+
+def safety_config(p):
+    """Return the SafetyConfig of the remote's parameter values ``p`` (defaults: its own)."""
+    d = SafetyConfig()
+    return SafetyConfig(require_enable=bool(p.get('enable_topic', '')),
+                        enable_timeout=p.get('enable_timeout', d.enable_timeout),
+                        workspace_box=tuple(p.get('workspace_box', d.workspace_box)),
+                        speed_limit=p.get('command_speed_limit', d.speed_limit))
 
 
 class RunStats:
@@ -147,6 +158,9 @@ class RemoteLoop:
             dt=self.dt, omega=p['reference_omega'], v_max=p['reference_v_max'],
             a_max=p['reference_a_max'], lead=p['reference_lead']), n=2)
         self.watchdog = Watchdog(WatchdogConfig(p['command_timeout'], p['feedback_timeout']))
+        self.safety = safety_config(p)
+        self.deadman = Deadman(self.safety)
+        self.limits = CommandLimits(self.safety)
         self.controller_config = PracticalConfig.from_dict(controller_dict(p))
         self.controller = PracticalController(self.controller_config, model=self.model)
         lam, theta, eta_max = p.get('trigger_dynamic', (None, None, None))
@@ -169,11 +183,14 @@ class RemoteLoop:
 
     def on_pose(self, now, stamp, position):
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
+        if not self.deadman.admit(now):
+            return PoseResult(False, reason='not enabled: the deadman input is not held')
         try:
             p_base = self.wmap.position(position)
         except DomainError as exc:
             self.stats.nan_drops += 1
             return PoseResult(False, reason=str(exc))
+        p_base = self.limits.limit(stamp, p_base)     # workspace box, speed limit (safety.py)
         result = self.scara.ik(p_base)
         reason = ''
         if result.clamped:
@@ -348,6 +365,10 @@ class RemoteLoop:
             'out_of_order_drops': s.out_of_order,
             'duplicate_drops': s.duplicates,
             'future_stamp_drops': s.future_stamps,
+            'deadman_refused': self.deadman.refused,
+            'deadman_releases': self.deadman.releases,
+            'workspace_box_clamps': self.limits.box_clamps,
+            'speed_limited_commands': self.limits.speed_limited,
             'e2e_latency_other_clock': s.latency_other_clock,
             'e2e_latency_note': ('not measurable: command stamps on another clock than this '
                                  'node' if s.latency_other_clock and not s.latency else ''),

@@ -24,14 +24,15 @@ from geometry_msgs.msg import PoseStamped
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
+from ppts_teleop.core.safety import SafetyConfig
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.params import declare_params, finite_list, Param
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension, String
 
 JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catches up
@@ -109,6 +110,18 @@ PARAMS = [
           lo=1e-3, hi=10.0),
     Param('state_decimation', 10, 'publish controller_state every N control periods', lo=1,
           hi=100000),
+    # Operator safety (core/safety.py; defaults in SafetyConfig).
+    Param('enable_topic', '', 'enable (deadman) input: commands move the robot only while it is '
+          'held ("" = none, every command passes)', read_only=True),
+    Param('enable_button', -1, 'enable_topic is std_msgs/Bool (-1) or sensor_msgs/Joy, this '
+          'button', lo=-1, hi=63, read_only=True),
+    Param('enable_timeout', SafetyConfig.enable_timeout, 'an enable press older than this '
+          'counts as released (s)', lo=1e-3, hi=10.0),
+    Param('workspace_box', list(SafetyConfig.workspace_box), 'commanded tool positions kept in '
+          '[x_min, x_max, y_min, y_max] (m, robot base; all 0 = no box)',
+          check=finite_list(4, 'workspace_box')),
+    Param('command_speed_limit', SafetyConfig.speed_limit, 'largest commanded tool speed (m/s, '
+          '0 = none)', lo=0.0, hi=100.0),
 ]
 
 
@@ -192,6 +205,7 @@ class Remote(Node):
         self.state_decimation = p['state_decimation']
         self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
+        self.enable_sub = self._enable_subscription(p['enable_topic'], p['enable_button'])
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         self.timer = self.create_timer(self.loop.dt, self.on_control)
         self.diag_timer = self.create_timer(1.0, self.on_diagnostics)
@@ -226,6 +240,18 @@ class Remote(Node):
                 f'dropped command pose: {result.reason} ({stats.nan_drops} non-finite, '
                 f'{stats.out_of_order} out of order, {stats.duplicates} repeated so far)',
                 throttle_duration_sec=1.0)
+
+    def _enable_subscription(self, topic, button):
+        """Subscribe to the enable input (Bool, or a Joy button), if one is configured."""
+        if not topic:
+            return None
+        deadman = self.loop.deadman
+        if button < 0:
+            return self.create_subscription(
+                Bool, topic, lambda msg: deadman.press(self._now(), msg.data), 10)
+        return self.create_subscription(
+            Joy, topic, lambda msg: deadman.press(
+                self._now(), len(msg.buttons) > button and msg.buttons[button] == 1), 10)
 
     def on_joint_state(self, msg):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
@@ -353,6 +379,8 @@ class Remote(Node):
         crowded = [f'{summary[k]} publishers on {topic}' for k, topic in (
             ('command_publishers', 'delayed/command_pose'),
             ('feedback_publishers', 'joint_states')) if summary[k] > 1]
+        if not self.loop.deadman.enabled(self._now()):
+            crowded.append('not enabled (deadman)')
         bad = summary['constraint_violations'] > 0 or bool(crowded) or state in (
             WatchdogState.STALE_COMMAND, WatchdogState.STALE_FEEDBACK)
         status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK

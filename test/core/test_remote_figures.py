@@ -82,3 +82,26 @@ def test_a_stamp_from_the_future_is_dropped_and_the_link_carries_on(remote_param
     assert loop.on_pose(0.57, 0.07, [0.05, 0.0, 0.0]).accepted
     summary = loop.summary()
     assert summary['future_stamp_drops'] == 1 and summary['out_of_order_drops'] == 0
+
+
+def test_with_a_deadman_configured_commands_pass_only_while_it_is_held(remote_params):
+    """No press: nothing reaches the reference (the robot does not move); a press: it does."""
+    loop = RemoteLoop({**remote_params, 'enable_topic': 'enable'})
+    assert not loop.on_pose(0.0, -0.5, [0.05, 0.0, 0.0]).accepted
+    assert not loop.reference.ready
+    loop.deadman.press(0.01, True)
+    assert loop.on_pose(0.02, -0.48, [0.05, 0.0, 0.0]).accepted
+    loop.deadman.press(0.03, False)
+    assert not loop.on_pose(0.04, -0.46, [0.06, 0.0, 0.0]).accepted
+    summary = loop.summary()
+    assert summary['deadman_refused'] == 2 and summary['deadman_releases'] == 1
+
+
+def test_the_workspace_box_and_speed_limit_act_on_commands_and_are_counted(remote_params):
+    loop = RemoteLoop({**remote_params, 'workspace_box': [0.2, 0.3, -0.05, 0.05],
+                       'command_speed_limit': 1.0})
+    assert loop.on_pose(0.0, -0.5, [0.0, 0.0, 0.0]).accepted          # base (0.25, 0)
+    assert loop.on_pose(0.01, -0.49, [0.0, 0.5, 0.0]).accepted        # y clamped to 0.05,
+    summary = loop.summary()                                            # then 1 cm at 1 m/s
+    assert summary['workspace_box_clamps'] == 1 and summary['speed_limited_commands'] == 1
+    assert summary['ik_clamps'] == 0
