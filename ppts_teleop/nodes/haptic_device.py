@@ -13,6 +13,12 @@ commands at 100 Hz; 200 Hz gives every master period two fresh samples per hand 
 8-12 Hz tremor well above Nyquist, at about 10 % of one core per device process (measured by
 bench_relay), where 1 kHz would cost about half a core each on a 2-core machine.
 
+Buttons: ``haptic/<side>/buttons`` (sensor_msgs/Joy, sensor-data QoS) carries the device's
+button states ``[enable, clutch]`` (1 pressed, 0 not; the ``buttons`` parameter) with every
+``BUTTONS_EVERY``-th sample's stamp (50 Hz at 200 Hz), for a remote whose ``enable_topic`` is it
+(``enable_button`` 0) and a master's clutch. The shipped bags have no buttons: the remote needs
+the enable input only when an ``enable_topic`` is configured.
+
 ``/diagnostics`` at 1 Hz: samples published, dropout state.
 """
 import math
@@ -26,6 +32,9 @@ from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Joy
+
+BUTTONS_EVERY = 4  # samples per buttons message
 
 
 def _windows(value):
@@ -35,6 +44,12 @@ def _windows(value):
     for a, b in pairs:
         if not (math.isfinite(a) and math.isfinite(b)) or b < a:
             return f'dropout window ({a}, {b}) must be finite with t_a <= t_b'
+    return None
+
+
+def _buttons(value):
+    if len(value) != 2 or any(v not in (0, 1) for v in value):
+        return f'buttons must be [enable, clutch], each 0 or 1, got {list(value)}'
     return None
 
 
@@ -83,6 +98,8 @@ PARAMS = [
           read_only=True),
     Param('dropouts', [0.0, 0.0], 'silent windows [t_a, t_b, ...] since the start (s)',
           check=_windows, read_only=True),
+    Param('buttons', [1, 0], 'button states published: [enable (deadman), clutch], 1 = pressed',
+          check=_buttons, read_only=True),
 ]
 
 _OPERATOR_KEYS = ('seed', 'radius', 'period', 'centre', 'start_phase', 'plane', 'direction',
@@ -113,6 +130,10 @@ class HapticDevice(Node):
         self.pub = self.create_publisher(PoseStamped, f'haptic/{self.side}/pose',
                                          qos_profile_sensor_data)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.buttons_pub = self.create_publisher(Joy, f'haptic/{self.side}/buttons',
+                                                 qos_profile_sensor_data)
+        self.buttons = Joy(buttons=[int(v) for v in values['buttons']])
+        self.buttons.header.frame_id = self.frame_id
         self.t0 = None
         self.published = 0
         self.silent_ticks = 0
@@ -142,6 +163,9 @@ class HapticDevice(Node):
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x), float(y), \
             float(z)
         self.pub.publish(msg)
+        if self.published % BUTTONS_EVERY == 0:
+            self.buttons.header.stamp = msg.header.stamp
+            self.buttons_pub.publish(self.buttons)
         self.published += 1
 
     def on_diagnostics(self):

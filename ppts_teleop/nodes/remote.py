@@ -30,7 +30,7 @@ from ppts_teleop.nodes.params import declare_params, finite_list, Param
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension, String
 
@@ -245,13 +245,15 @@ class Remote(Node):
         """Subscribe to the enable input (Bool, or a Joy button), if one is configured."""
         if not topic:
             return None
-        deadman = self.loop.deadman
+        deadman = self.loop.deadman   # best effort: matches devices' sensor-data publishers
         if button < 0:
             return self.create_subscription(
-                Bool, topic, lambda msg: deadman.press(self._now(), msg.data), 10)
+                Bool, topic, lambda msg: deadman.press(self._now(), msg.data),
+                qos_profile_sensor_data)
         return self.create_subscription(
             Joy, topic, lambda msg: deadman.press(
-                self._now(), len(msg.buttons) > button and msg.buttons[button] == 1), 10)
+                self._now(), len(msg.buttons) > button and msg.buttons[button] == 1),
+            qos_profile_sensor_data)
 
     def on_joint_state(self, msg):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""

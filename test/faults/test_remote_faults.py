@@ -11,9 +11,12 @@ expectation below is the mechanism's, not the machine's:
 - the relay SIGKILLed and restarted: the remote holds on the stale command (robot at rest), and
   tracks again when commands return;
 - scara_sim SIGKILLed and restarted: exactly one zero-effort command, nothing else until the
-  feedback returns, then tracking again; the constraint is never violated.
+  feedback returns, then tracking again; the constraint is never violated;
+- the deadman (enable input) not held, then held, then released: the robot moves only while
+  it is held.
 """
 import math
+import threading
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from harness import config, NodeProcess, wait_for
@@ -21,7 +24,7 @@ import numpy as np
 import pytest
 from rclpy.qos import qos_profile_sensor_data
 from ros_probe import Probe
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, Joy
 from sim_world import latest_summary, REMOTE, SIM, SimWorld, wait_summary
 from std_msgs.msg import Float64MultiArray, String
 
@@ -192,3 +195,59 @@ def test_relay_and_scara_sim_killed_and_restarted():
 
 def _stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def test_the_deadman_holds_the_robot_until_pressed_and_when_released():
+    """
+    enable_topic: the device's buttons (sensor_msgs/Joy, button 0).
+
+    Not pressed: no command reaches the reference (the remote waits, sends nothing); pressed:
+    tracking; released: commands are refused (counted, reported), the command goes stale and
+    the robot comes to rest where it was.
+    """
+    params = {**REMOTE, 'enable_topic': 'haptic/right/buttons', 'enable_button': 0}
+    with Probe() as probe:
+        summaries = probe.subscribe('remote/summary', String)
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        joints = probe.messages.get('joint_states') or probe.subscribe(
+            'joint_states', JointState, qos=qos_profile_sensor_data)
+        sim = NodeProcess('scara_sim', params_file=config('scara_sim.yaml'), params=SIM)
+        remote = NodeProcess('remote', params_file=config('remote.yaml'), params=params)
+        world = SimWorld(probe)
+        buttons = probe.publisher('haptic/right/buttons', Joy, sensor=True)
+        held = {'enable': 0, 'run': True}
+
+        def press():
+            while held['run']:
+                msg = Joy(buttons=[held['enable'], 0])
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(world.now_ns, 10**9)
+                buttons.publish(msg)
+                world.run_for(0.01, 5.0)
+        thread = threading.Thread(target=press, daemon=True)
+        thread.start()
+        try:
+            s = wait_summary(summaries, lambda s: s.get('deadman_refused', 0) > 50, 60.0)
+            assert s.get('deadman_refused', 0) > 50, remote.output()
+            assert s['state'] == 'WAITING' and s['commands_sent'] == 0, s
+            assert wait_for(lambda: 'not enabled (deadman)' in remote_status(diags)[1], 30.0)
+            held['enable'] = 1
+            s = tracking(summaries, after=200)
+            assert s.get('state') == 'TRACKING', s
+            refused = s['deadman_refused']
+            held['enable'] = 0
+            s = wait_summary(summaries, lambda s: s['state'] == 'STALE_COMMAND', 30.0)
+            assert s['state'] == 'STALE_COMMAND' and s['deadman_releases'] == 1, s
+            world.run_for(1.0, 20.0)
+            s = wait_summary(summaries, lambda s: s['deadman_refused'] > refused, 10.0)
+            assert s['deadman_refused'] > refused
+            speeds = [np.linalg.norm(m.velocity) for _, m in list(joints)[-200:]]
+            assert max(speeds) < 0.02, speeds[-5:]
+            assert s['constraint_violations'] == 0, s
+            assert remote.interrupt() == 0
+        finally:
+            held['run'] = False
+            thread.join(5.0)
+            world.close()
+            for proc in (sim, remote):
+                if proc.alive():
+                    proc.interrupt()

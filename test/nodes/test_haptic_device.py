@@ -4,6 +4,7 @@ from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from ros_probe import Probe
+from sensor_msgs.msg import Joy
 
 
 def stamp(msg):
@@ -20,6 +21,7 @@ def test_publishes_the_circle_with_sample_stamps_and_honours_dropouts():
                                        ros_args=['-r', '__node:=haptic_right'],
                                        params=params) as dev:
         poses = probe.subscribe('haptic/right/pose', PoseStamped, sensor=True)
+        buttons = probe.subscribe('haptic/right/buttons', Joy, sensor=True)
         assert probe.wait_count('haptic/right/pose', 150, 30.0) >= 150, dev.output()
 
         def past_the_gap():
@@ -29,6 +31,7 @@ def test_publishes_the_circle_with_sample_stamps_and_honours_dropouts():
         assert wait_for(past_the_gap, 30.0), (dev.output(), len(poses), np.diff(
             [stamp(m) for _, m in list(poses)]).max(initial=0.0))
         msgs = [m for _, m in poses]
+        presses = [m for _, m in buttons]
         code = dev.interrupt()
     assert code == 0
     assert all(m.header.frame_id == 'haptic_right' for m in msgs)
@@ -44,6 +47,11 @@ def test_publishes_the_circle_with_sample_stamps_and_honours_dropouts():
     r = np.linalg.norm((p - offset)[:, :2], axis=1)
     assert np.all(np.abs(r - 0.09) < 0.006), (r.min(), r.max())
     assert all(m.pose.orientation.w == 1.0 for m in msgs)
+    # buttons [enable, clutch] (the default: enable held), stamped with pose samples' stamps
+    assert presses and all(list(m.buttons) == [1, 0] for m in presses)
+    assert all(m.header.frame_id == 'haptic_right' for m in presses)
+    assert {stamp(m) for m in presses} <= {stamp(m) for m in msgs} | {
+        stamp(m) for m in presses if stamp(m) > t[-1] or stamp(m) < t[0]}
 
 
 @pytest.mark.ros
