@@ -10,7 +10,7 @@ import pytest
 
 @pytest.mark.parametrize('value', [math.nan, math.inf, -math.inf, 1e308, -2.0])
 def test_a_hand_sample_that_is_not_a_place_is_not_fused(value):
-    """NaN and Inf are non-finite; 1e308 m and 2 m are no device's workspace (max 1 m)."""
+    """Non-finite values (NaN, Inf) and places beyond any device (1e308 m, 2 m) are dropped."""
     fusion = HandFusion(FusionConfig())
     for k in range(10):
         assert fusion.add('left', 0.01 * k, [0.05, 0.0, 0.0])

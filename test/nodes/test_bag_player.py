@@ -8,7 +8,6 @@ from harness import wait_for
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from ros_probe import Probe
 from rosgraph_msgs.msg import Clock
 from ruamel.yaml import YAML
