@@ -11,7 +11,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-__all__ = ['Clutch']
+__all__ = ['Clutch', 'CLUTCH_BUTTON']
+
+CLUTCH_BUTTON = 1   # index of the clutch in a device's buttons ([enable, clutch])
 
 
 class Clutch:

@@ -20,6 +20,7 @@ import functools
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 
+from ppts_teleop.core.clutch import Clutch, CLUTCH_BUTTON
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.nodes.params import declare_params, finite_list, Param, positive
@@ -27,6 +28,7 @@ from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Joy
 
 
 PARAMS = [
@@ -57,6 +59,9 @@ PARAMS = [
     Param('master_offset', [0.0, 0.0, 0.0], 'master-frame position of the device origin (m)',
           check=finite_list(3, 'master_offset'), read_only=True),
     Param('frame_id', 'master', 'frame of the commands', read_only=True),
+    Param('clutch_button', CLUTCH_BUTTON, 'button of haptic/<side>/buttons that is the clutch '
+          '(either hand; -1: none): no command while held, re-indexed on release',
+          lo=-1, hi=63, read_only=True),
 ]
 
 
@@ -76,6 +81,13 @@ class Master(Node):
                                               functools.partial(self.on_sample, side),
                                               qos_profile_sensor_data)
                      for side in SIDES]
+        self.clutch = Clutch()                 # core/clutch.py: re-index without a jump
+        self.clutch_button = values['clutch_button']
+        self.clutched = dict.fromkeys(SIDES, False)
+        self.button_subs = [] if self.clutch_button < 0 else [
+            self.create_subscription(Joy, f'haptic/{side}/buttons',
+                                     functools.partial(self.on_buttons, side),
+                                     qos_profile_sensor_data) for side in SIDES]
         self.active = ()
         self.commanding = False
         # Published messages are serialized at publish(): one object of each is reused.
@@ -107,6 +119,12 @@ class Master(Node):
                 f'{side} sample dropped (non-finite, out of order or too late): '
                 f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
 
+    def on_buttons(self, side, msg):
+        """Press or release the clutch: held while either hand holds its clutch button."""
+        b = self.clutch_button
+        self.clutched[side] = len(msg.buttons) > b and msg.buttons[b] == 1
+        self.clutch.press(any(self.clutched.values()))
+
     def on_tick(self):
         """Publish the fused command, or stop commanding when both hands are silent."""
         command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
@@ -115,6 +133,9 @@ class Master(Node):
         if command is None:
             return
         t_ref, pos, vel = command
+        pos = self.clutch.apply(pos)
+        if pos is None:
+            return                                  # clutched: the robot holds
         pose, twist = self._pose, self._twist
         ns = int(round(t_ref * 1e9))
         stamp = pose.header.stamp
@@ -160,6 +181,8 @@ class Master(Node):
         stats['commands'] = self.commands
         stats['clock_resets'] = self.loop.clock_resets
         stats['hand_dropouts'] = self.hand_dropouts
+        stats['clutch'] = 'held' if self.clutch.pressed else 'released'
+        stats['clutch_engagements'] = self.clutch.engagements
         status.values = [KeyValue(key=k, value=str(v)) for k, v in stats.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()

@@ -5,11 +5,14 @@ Faults on the operator side and on the robot's effort input, real processes (doc
   scara_sim, the held command is kept; 1e308 N m is a torque beyond the actuators: clipped to
   the effort limits and counted as saturated;
 - a hand SIGKILLed: the master carries on with the other (reported), and fuses both again once
-  it is restarted; the master SIGKILLed: its commands stop, and resume when it is restarted.
+  it is restarted; the master SIGKILLed: its commands stop, and resume when it is restarted;
+- the clutch held and released: no command while held, no jump on re-engage.
 
 Only deadline-bounded waits on conditions: nothing here depends on how busy the machine is.
 """
 import math
+import threading
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
@@ -17,7 +20,7 @@ from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from ros_probe import Probe
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64MultiArray
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -95,5 +98,60 @@ def test_a_hand_and_the_master_killed_and_restarted():
             assert procs['master'].interrupt() == 0
         finally:
             for proc in procs.values():
+                if proc.alive():
+                    proc.interrupt()
+
+
+def test_the_clutch_stops_the_commands_and_reengages_without_a_jump():
+    """
+    The clutch held (button 1 of either hand's buttons) while the hand keeps drawing.
+
+    No command while it is held; on release the command continues from the last one (the
+    workspace is re-indexed), although the hand is meanwhile elsewhere on its circle.
+    """
+    with Probe() as probe:
+        poses = probe.subscribe('master/command_pose', PoseStamped)
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        buttons = probe.publisher('haptic/right/buttons', Joy, sensor=True)
+        procs = [hand('left'), NodeProcess('master', params_file=config('master.yaml'))]
+        state = {'clutch': 0, 'run': True}
+
+        def publish():
+            while state['run']:
+                buttons.publish(Joy(buttons=[1, state['clutch']]))
+                time.sleep(0.02)
+        thread = threading.Thread(target=publish, daemon=True)
+        thread.start()
+
+        def clutch():
+            return diagnostics_of(diags, 'master').get('clutch')
+        try:
+            assert probe.wait_count('master/command_pose', 100, 60.0) >= 100, procs[1].output()
+            state['clutch'] = 1
+            assert wait_for(lambda: clutch() == 'held', 30.0), clutch()
+            # In-flight commands arrive; then none while the clutch is held.
+            assert wait_for(lambda: not wait_for(
+                lambda c=probe.count('master/command_pose'):
+                probe.count('master/command_pose') > c, 0.5), 30.0)
+            held = len(poses)
+            last = poses[-1][1].pose.position
+            assert not wait_for(lambda: len(poses) > held, 1.0)
+            state['clutch'] = 0
+            assert probe.wait_count('master/command_pose', held + 50, 30.0) >= held + 50
+            first = poses[held][1].pose.position
+            assert [first.x, first.y, first.z] == pytest.approx([last.x, last.y, last.z],
+                                                                abs=1e-12)
+            path = np.array([[m.pose.position.x, m.pose.position.y]
+                             for _, m in list(poses)[held:held + 50]])
+            assert np.abs(np.diff(path, axis=0)).max() < 0.005    # continuous from there on
+            assert np.ptp(path, axis=0).max() > 0.0               # and moving again
+            assert wait_for(lambda: diagnostics_of(diags, 'master').get(
+                'clutch_engagements') == '1', 30.0)
+            assert all(proc.alive() for proc in procs)
+            assert procs[1].interrupt() == 0
+        finally:
+            state['run'] = False
+            thread.join(5.0)
+            for proc in procs:
                 if proc.alive():
                     proc.interrupt()
