@@ -43,6 +43,9 @@ from scipy.linalg import expm
 __all__ = ['DuplicateStamp', 'FutureStamp', 'ReferenceConfig', 'ReferenceGenerator']
 
 
+REBASE_AFTER = 3   # consecutive samples that confirm a jump of the stamps' clock
+
+
 class DuplicateStamp(DomainError):
     """A command sample whose stamp equals the newest one's (a repeat, not out of order)."""
 
@@ -114,6 +117,8 @@ class ReferenceGenerator:
         self.out_of_order = 0
         self.duplicates = 0
         self.future = 0
+        self.rebases = 0                 # stamp history restarts after a clock jump
+        self._jump = []                  # consecutive samples that disagree with the history
         self.stamp_in_use = math.nan
         self._min_delay = 0.0
 
@@ -135,7 +140,8 @@ class ReferenceGenerator:
         DuplicateStamp (a DomainError) for a stamp equal to it: the same sample again, as a master
         faster than its device sends; FutureStamp for one that arrived sooner than the link's
         minimum delay less ``max_stamp_lead``. Each is counted apart (``rejected``,
-        ``out_of_order``, ``duplicates``, ``future``) and dropped.
+        ``out_of_order``, ``duplicates``, ``future``) and dropped; but REBASE_AFTER such
+        samples in a row that agree with one another restart the history (:meth:`_rebase`).
         """
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.size != self.n or not np.all(np.isfinite(q)) or not (
@@ -145,7 +151,12 @@ class ReferenceGenerator:
         if self._samples and stamp == self._samples[-1][0]:
             self.duplicates += 1
             raise DuplicateStamp(f'sample stamp {stamp:.6f} s repeats the newest one')
-        if self._samples and arrival - stamp < self._min_delay - self.config.max_stamp_lead:
+        lead = self.config.max_stamp_lead
+        future = bool(self._samples) and arrival - stamp < self._min_delay - lead
+        if (future or (self._samples and stamp < self._samples[-1][0] - lead)) and \
+                self._rebase(stamp, arrival, q):
+            return
+        if future:
             self.future += 1
             lead = self._min_delay - (arrival - stamp)
             raise FutureStamp(f'sample stamp {stamp:.6f} s is {lead:.3f} s ahead of the link')
@@ -153,6 +164,7 @@ class ReferenceGenerator:
             self.out_of_order += 1
             raise DomainError(f'sample stamp {stamp:.6f} s is not newer than '
                               f'{self._samples[-1][0]:.6f} s')
+        self._jump.clear()
         self._samples.append((float(stamp), q.copy()))
         self._delays.append(float(arrival) - float(stamp))
         self._min_delay = min(self._delays)
@@ -161,6 +173,32 @@ class ReferenceGenerator:
             self.state[0] = q
             self.t = float(arrival)
             self.stamp_in_use = float(stamp)
+
+    def _rebase(self, stamp, arrival, q):
+        """
+        Restart the stamp history after REBASE_AFTER samples that agree with one another only.
+
+        Such samples (stamps far older than the newest, or ahead of the link) mean that the
+        stamps' clock jumped (a bag played in a loop, simulated time set forward): the link
+        is re-learnt from them; the filter state is kept, so the reference stays continuous.
+        A single stray stamp is only dropped. Returns True when the history was restarted.
+        """
+        jump, lead = self._jump, self.config.max_stamp_lead
+        if jump and (stamp <= jump[-1][0] or
+                     abs((arrival - stamp) - (jump[-1][1] - jump[-1][0])) > lead):
+            jump.clear()
+        jump.append((float(stamp), float(arrival), q.copy()))
+        if len(jump) < REBASE_AFTER:
+            return False
+        self._samples.clear()
+        self._delays.clear()
+        for s, a, qs in jump:
+            self._samples.append((s, qs))
+            self._delays.append(a - s)
+        self._min_delay = min(self._delays)
+        jump.clear()
+        self.rebases += 1
+        return True
 
     def playback_time(self, t):
         """Time (s, stamp scale) whose interpolated sample drives the filter at local time t."""

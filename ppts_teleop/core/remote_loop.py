@@ -365,6 +365,7 @@ class RemoteLoop:
             'out_of_order_drops': s.out_of_order,
             'duplicate_drops': s.duplicates,
             'future_stamp_drops': s.future_stamps,
+            'stamp_clock_jumps': self.reference.rebases,
             'deadman_refused': self.deadman.refused,
             'deadman_releases': self.deadman.releases,
             'workspace_box_clamps': self.limits.box_clamps,

@@ -105,3 +105,17 @@ def test_the_workspace_box_and_speed_limit_act_on_commands_and_are_counted(remot
     summary = loop.summary()                                            # then 1 cm at 1 m/s
     assert summary['workspace_box_clamps'] == 1 and summary['speed_limited_commands'] == 1
     assert summary['ik_clamps'] == 0
+
+
+@pytest.mark.parametrize('jump', [-30.0, 100.0])
+def test_a_jump_of_the_stamps_clock_is_followed_after_three_samples(remote_params, jump):
+    """A bag that loops (stamps back 30 s), time set forward: three agreeing samples re-base."""
+    loop = RemoteLoop(remote_params)
+    for k in range(5):
+        assert loop.on_pose(0.5 + 0.01 * k, 0.01 * k, [0.05, 0.0, 0.0]).accepted
+    results = [loop.on_pose(0.55 + 0.01 * k, 0.05 + jump + 0.01 * k, [0.05, 0.0, 0.0])
+               for k in range(4)]
+    assert [r.accepted for r in results] == [False, False, True, True]
+    summary = loop.summary()
+    assert summary['stamp_clock_jumps'] == 1
+    assert summary['out_of_order_drops'] + summary['future_stamp_drops'] == 2
