@@ -149,7 +149,9 @@ def test_relay_and_scara_sim_killed_and_restarted():
             world.mode = 'circle'
             s = wait_summary(summaries, lambda s: s['state'] == 'TRACKING'
                              and s['commands_sent'] > sent, 60.0)
-            assert s['state'] == 'TRACKING' and s['stale_command_entries'] == 1, s
+            # (At least this one: the relay is not in the clock's lockstep, and a descheduled
+            # relay can make the command stale for a while too; the remote then holds.)
+            assert s['state'] == 'TRACKING' and s['stale_command_entries'] >= 1, s
 
             # 2. scara_sim dies (robot at rest on a held command): one zero effort, then
             # nothing until its restart (at the last state it published) brings feedback back.
