@@ -28,7 +28,8 @@ for i in $(seq 1 "$runs"); do
     else
         result="FAILED (log: $log)"
     fi
-    echo "test-stress: run $i/$runs $result in $((SECONDS - start)) s: $(tail -n 1 "$log")"
+    summary=$(grep -E "[0-9]+ (passed|failed)" "$log" | tail -n 1)
+    echo "test-stress: run $i/$runs $result in $((SECONDS - start)) s: ${summary:-$(tail -n 1 "$log")}"
     grep -E '^(FAILED|ERROR) ' "$log" | sed 's/^/    /'
 done
 echo "test-stress: $passed of $runs runs passed (commit ${commit:0:7}, one core kept busy)"
