@@ -14,7 +14,7 @@ from collections import deque
 from dataclasses import dataclass
 import json
 import math
-from typing import Optional
+from typing import Any, Mapping, Optional
 
 import numpy as np
 
@@ -55,7 +55,7 @@ def controller_dict(p):
     return d
 
 
-def safety_config(p):
+def safety_config(p: Mapping[str, Any]) -> SafetyConfig:
     """Return the SafetyConfig of the remote's parameter values ``p`` (defaults: its own)."""
     d = SafetyConfig()
     return SafetyConfig(require_enable=bool(p.get('enable_topic', '')),
