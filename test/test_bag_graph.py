@@ -15,6 +15,12 @@ samples is compared with a fixed number. What holds by mechanism: the trigger se
 command per control period (eqs. 9-10 are evaluated once per period); every effort command the
 recorder got is one trigger event (the recorder is subscribed to every topic before the player
 starts, so it sees both streams from their first message); the PPTS bound and the constraint.
+The remote plays the commands back with a margin of LEAD over the link's minimum delay (the
+``reference_lead`` parameter, 10 ms in remote.yaml, for network jitter): the operator side runs
+niced on a shared machine and its commands can come that much later than the fastest ones;
+a command later than the margin makes the reference jump (a violation by the lateness of the
+machine, not by the controller). The path is compared where both runs were asked for the same
+place, so the playback offset does not enter it.
 """
 from pathlib import Path
 
@@ -30,6 +36,7 @@ import pytest
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
 SESSIONS = sorted(p.name for p in BAGS.iterdir() if (p / 'metadata.yaml').is_file())
+LEAD = 0.2  # s, below command_timeout (0.25 s): a command later than that is stale anyway
 TOPICS = ['/effort_controller/commands', '/remote/controller_state', '/remote/trigger_events',
           '/remote/summary']
 
@@ -72,7 +79,8 @@ def test_bag_through_the_node_graph(name, tmp_path):
     low = BACKGROUND  # as the demo: everything but the control loop yields the CPU to it
     procs = [harness.NodeProcess('recorder', args=[*TOPICS, '-o', out], nice=low),
              harness.NodeProcess('remote_composed', params_file=harness.config('remote.yaml'),
-                                 ros_args=['--params-file', harness.config('scara_sim.yaml')]),
+                                 ros_args=['--params-file', harness.config('scara_sim.yaml')],
+                                 params={'reference_lead': LEAD}),
              harness.NodeProcess('relay', params_file=harness.config('relay.yaml'), params=sim,
                                  nice=low),
              harness.NodeProcess('master', params_file=harness.config('master.yaml'),
