@@ -11,6 +11,7 @@ busy=''
 cleanup() {
     [ -n "$busy" ] && kill "$busy" 2>/dev/null
     wait 2>/dev/null
+    rm -rf "$work/clone"            # the logs stay in $work
 }
 trap cleanup EXIT INT TERM
 git clone --quiet --no-hardlinks "$repo" "$work/clone" && git -C "$work/clone" checkout --quiet "$commit" \
