@@ -42,7 +42,18 @@ from ppts_teleop.core.reference import Reference
 
 from scipy.linalg import expm
 
-__all__ = ['ReferenceConfig', 'ReferenceGenerator']
+__all__ = ['DuplicateStamp', 'FutureStamp', 'ReferenceConfig', 'ReferenceGenerator']
+
+
+REBASE_AFTER = 3   # consecutive samples that confirm a jump of the stamps' clock
+
+
+class DuplicateStamp(DomainError):
+    """A command sample whose stamp equals the newest one's (a repeat, not out of order)."""
+
+
+class FutureStamp(DomainError):
+    """A command sample stamped ahead of the link: sooner than the link's delay allows."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +65,9 @@ class ReferenceConfig:
     (rad/s^2) bounds per joint; ``lead`` playback margin added to the minimum delay (s);
     ``latency_window`` samples over which the minimum delay is taken; ``max_catch_up`` largest
     time (s) one call of :meth:`ReferenceGenerator.step` integrates (a late caller does not
-    replay an unbounded backlog).
+    replay an unbounded backlog); ``max_stamp_lead`` how much sooner than the link's minimum
+    delay a sample may arrive (s) before its stamp counts as from the future (a clock error:
+    accepted, it would make every later sample look out of order).
     """
 
     dt: float = 1e-3
@@ -64,9 +77,10 @@ class ReferenceConfig:
     lead: float = 0.01
     latency_window: int = 200
     max_catch_up: float = 0.05
+    max_stamp_lead: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ('dt', 'omega', 'v_max', 'a_max', 'max_catch_up'):
+        for name in ('dt', 'omega', 'v_max', 'a_max', 'max_catch_up', 'max_stamp_lead'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'reference {name} must be finite and > 0, got {value}')
@@ -103,6 +117,10 @@ class ReferenceGenerator:
         self.t: Optional[float] = None           # local time (s) of the state
         self.rejected = 0
         self.out_of_order = 0
+        self.duplicates = 0
+        self.future = 0
+        self.rebases = 0                 # stamp history restarts after a clock jump
+        self._jump = []                  # consecutive samples that disagree with the history
         self.stamp_in_use = math.nan
         self._min_delay = 0.0
 
@@ -120,18 +138,35 @@ class ReferenceGenerator:
         """
         Accept the joint-space sample ``q`` (rad) stamped ``stamp`` and received at ``arrival``.
 
-        Raises DomainError for non-finite values or a stamp not newer than the newest one (the
-        sample is then counted and dropped).
+        Raises DomainError for non-finite values or a stamp older than the newest one, and
+        DuplicateStamp (a DomainError) for a stamp equal to it: the same sample again, as a master
+        faster than its device sends; FutureStamp for one that arrived sooner than the link's
+        minimum delay less ``max_stamp_lead``. Each is counted apart (``rejected``,
+        ``out_of_order``, ``duplicates``, ``future``) and dropped; but REBASE_AFTER such
+        samples in a row that agree with one another restart the history (:meth:`_rebase`).
         """
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.size != self.n or not np.all(np.isfinite(q)) or not (
                 math.isfinite(stamp) and math.isfinite(arrival)):
             self.rejected += 1
             raise DomainError(f'reference sample is not {self.n} finite values: {q.tolist()}')
-        if self._samples and stamp <= self._samples[-1][0]:
+        if self._samples and stamp == self._samples[-1][0]:
+            self.duplicates += 1
+            raise DuplicateStamp(f'sample stamp {stamp:.6f} s repeats the newest one')
+        lead = self.config.max_stamp_lead
+        future = bool(self._samples) and arrival - stamp < self._min_delay - lead
+        if (future or (self._samples and stamp < self._samples[-1][0] - lead)) and \
+                self._rebase(stamp, arrival, q):
+            return
+        if future:
+            self.future += 1
+            lead = self._min_delay - (arrival - stamp)
+            raise FutureStamp(f'sample stamp {stamp:.6f} s is {lead:.3f} s ahead of the link')
+        if self._samples and stamp < self._samples[-1][0]:
             self.out_of_order += 1
             raise DomainError(f'sample stamp {stamp:.6f} s is not newer than '
                               f'{self._samples[-1][0]:.6f} s')
+        self._jump.clear()
         self._samples.append((float(stamp), q.copy()))
         self._delays.append(float(arrival) - float(stamp))
         self._min_delay = min(self._delays)
@@ -140,6 +175,32 @@ class ReferenceGenerator:
             self.state[0] = q
             self.t = float(arrival)
             self.stamp_in_use = float(stamp)
+
+    def _rebase(self, stamp: float, arrival: float, q: np.ndarray) -> bool:
+        """
+        Restart the stamp history after REBASE_AFTER samples that agree with one another only.
+
+        Such samples (stamps far older than the newest, or ahead of the link) mean that the
+        stamps' clock jumped (a bag played in a loop, simulated time set forward): the link
+        is re-learnt from them; the filter state is kept, so the reference stays continuous.
+        A single stray stamp is only dropped. Returns True when the history was restarted.
+        """
+        jump, lead = self._jump, self.config.max_stamp_lead
+        if jump and (stamp <= jump[-1][0] or
+                     abs((arrival - stamp) - (jump[-1][1] - jump[-1][0])) > lead):
+            jump.clear()
+        jump.append((float(stamp), float(arrival), q.copy()))
+        if len(jump) < REBASE_AFTER:
+            return False
+        self._samples.clear()
+        self._delays.clear()
+        for s, a, qs in jump:
+            self._samples.append((s, qs))
+            self._delays.append(a - s)
+        self._min_delay = min(self._delays)
+        jump.clear()
+        self.rebases += 1
+        return True
 
     def playback_time(self, t: float) -> float:
         """Time (s, stamp scale) whose interpolated sample drives the filter at local time t."""

@@ -23,17 +23,24 @@ from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
 from ppts_teleop.core.params.remote import controller_dict, RemoteConfig
 from ppts_teleop.core.reference import Reference
-from ppts_teleop.core.reference_generator import ReferenceConfig, ReferenceGenerator
+from ppts_teleop.core.reference_generator import (DuplicateStamp, FutureStamp, ReferenceConfig,
+                                                  ReferenceGenerator)
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+from ppts_teleop.core.safety import CommandLimits, Deadman, SafetyConfig
 from ppts_teleop.core.scara import Scara, WorkspaceMap
 from ppts_teleop.core.trigger import make_trigger
 from ppts_teleop.core.watchdog import Watchdog, WatchdogConfig, WatchdogState
 
-__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'RUNTIME']
+__all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'RUNTIME',
+           'OTHER_CLOCK', 'safety_config']
 
 RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspace.offset',
            'feedback.command_delay', 'feedback.max_age', 'state_decimation')
 """Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
+
+# s: a device -> effort latency this large is two clocks' offset (bag time against the wall
+# clock: decades), not a delay: such figures are not measurable on one clock.
+OTHER_CLOCK = 3600.0
 
 
 Floats = Union[Sequence[float], np.ndarray]
@@ -55,6 +62,12 @@ def _norm(values):
     return math.sqrt(sum([v * v for v in values]))
 
 
+def safety_config(p: RemoteConfig) -> SafetyConfig:
+    """Return the SafetyConfig of the remote's config ``p``."""
+    return SafetyConfig(require_enable=bool(p.enable_topic), enable_timeout=p.enable_timeout,
+                        workspace_box=tuple(p.workspace_box), speed_limit=p.command_speed_limit)
+
+
 class RunStats:
     """Counters and the figures of merit of a run."""
 
@@ -68,6 +81,9 @@ class RunStats:
         self.nan_drops = 0
         self.ik_clamps = 0
         self.out_of_order = 0
+        self.duplicates = 0              # same stamp as the newest: a repeat (slow device)
+        self.future_stamps = 0           # stamped ahead of the link's delay (a clock error)
+        self.latency_other_clock = 0     # commands whose stamps are on another clock
         self.feedback_rejected = 0
         self.skipped_periods = 0
         self.z1_max_after_T = 0.0
@@ -153,6 +169,9 @@ class RemoteLoop:
             dt=self.dt, omega=r.omega, v_max=r.v_max, a_max=r.a_max, lead=r.lead), n=2)
         self.watchdog = Watchdog(WatchdogConfig(p.watchdog.command_timeout,
                                                 p.watchdog.feedback_timeout))
+        self.safety = safety_config(p)
+        self.deadman = Deadman(self.safety)
+        self.limits = CommandLimits(self.safety)
         self.controller_config = PracticalConfig.from_dict(controller_dict(p))
         self.controller = PracticalController(self.controller_config, model=self.model)
         self.trigger = self._make_trigger(p)
@@ -208,11 +227,14 @@ class RemoteLoop:
 
     def on_pose(self, now: float, stamp: float, position: Sequence[float]) -> PoseResult:
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
+        if not self.deadman.admit(now):
+            return PoseResult(False, reason='not enabled: the deadman input is not held')
         try:
             p_base = self.wmap.position(position)
         except DomainError as exc:
             self.stats.nan_drops += 1
             return PoseResult(False, reason=str(exc))
+        p_base = self.limits.limit(stamp, p_base)     # workspace box, speed limit (safety.py)
         result = self.scara.ik(p_base)
         reason = ''
         if result.clamped:
@@ -221,6 +243,12 @@ class RemoteLoop:
                       f'clamped to {np.round(result.reached, 4).tolist()} m')
         try:
             self.reference.add_sample(stamp, now, result.q)
+        except DuplicateStamp as exc:
+            self.stats.duplicates += 1
+            return PoseResult(False, result.clamped, str(exc))
+        except FutureStamp as exc:
+            self.stats.future_stamps += 1
+            return PoseResult(False, result.clamped, str(exc))
         except DomainError as exc:
             self.stats.out_of_order += 1
             return PoseResult(False, result.clamped, str(exc))
@@ -298,8 +326,26 @@ class RemoteLoop:
             self.sent.append((now, u.copy()))
             self.stats.commands_sent += 1
             self.trigger_totals += fired
-            self.stats.latency.append(now - self.reference.stamp_in_use)
+            self._record_latency(now, decision)
         return tick
+
+    def _record_latency(self, now: float, decision: Any) -> None:
+        """
+        Keep device sample -> effort command (s) of a command sent on a fresh command.
+
+        Periods with a stale command (none newer than ``command_timeout``) are left out: their
+        figure is the age of the held pose, not a latency. A figure beyond ``OTHER_CLOCK`` s
+        means the stamps are on another clock (a bag's time, this node on the wall clock): it is
+        counted, not kept, and the percentiles are then NaN (see :meth:`summary`).
+        """
+        if decision.hold_reference or \
+                now - self.watchdog.last_command > self.watchdog.config.command_timeout:
+            return
+        latency = now - self.reference.stamp_in_use
+        if abs(latency) >= OTHER_CLOCK:
+            self.stats.latency_other_clock += 1
+        else:
+            self.stats.latency.append(latency)
 
     def _check_measured(self) -> None:
         """
@@ -373,6 +419,16 @@ class RemoteLoop:
             'ik_clamps': s.ik_clamps,
             'nan_drops': s.nan_drops,
             'out_of_order_drops': s.out_of_order,
+            'duplicate_drops': s.duplicates,
+            'future_stamp_drops': s.future_stamps,
+            'stamp_clock_jumps': self.reference.rebases,
+            'deadman_refused': self.deadman.refused,
+            'deadman_releases': self.deadman.releases,
+            'workspace_box_clamps': self.limits.box_clamps,
+            'speed_limited_commands': self.limits.speed_limited,
+            'e2e_latency_other_clock': s.latency_other_clock,
+            'e2e_latency_note': ('not measurable: command stamps on another clock than this '
+                                 'node' if s.latency_other_clock and not s.latency else ''),
             'feedback_rejected': s.feedback_rejected,
             'stale_command_entries': self.watchdog.entered[WatchdogState.STALE_COMMAND],
             'stale_feedback_entries': self.watchdog.entered[WatchdogState.STALE_FEEDBACK],

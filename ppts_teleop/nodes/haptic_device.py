@@ -13,6 +13,12 @@ commands at 100 Hz; 200 Hz gives every master period two fresh samples per hand 
 8-12 Hz tremor well above Nyquist, at about 10 % of one core per device process (measured by
 bench_relay), where 1 kHz would cost about half a core each on a 2-core machine.
 
+Buttons: ``haptic/<side>/buttons`` (sensor_msgs/Joy, sensor-data QoS) carries the device's
+button states ``[enable, clutch]`` (1 pressed, 0 not; the ``buttons`` parameter) with every
+``BUTTONS_EVERY``-th sample's stamp (50 Hz at 200 Hz), for a remote whose ``enable_topic`` is it
+(``enable_button`` 0) and a master's clutch. The shipped bags have no buttons: the remote needs
+the enable input only when an ``enable_topic`` is configured.
+
 ``/diagnostics`` at 1 Hz: samples published, dropout state.
 """
 from geometry_msgs.msg import PoseStamped
@@ -25,6 +31,9 @@ from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Joy
+
+BUTTONS_EVERY = 4  # samples per buttons message
 
 
 class HapticDevice(Node):
@@ -38,6 +47,10 @@ class HapticDevice(Node):
         self.frame_id = f'haptic_{self.side}'
         self.pub = self.create_publisher(PoseStamped, f'haptic/{self.side}/pose',
                                          qos_profile_sensor_data)
+        self.buttons_pub = self.create_publisher(Joy, f'haptic/{self.side}/buttons',
+                                                 qos_profile_sensor_data)
+        self.buttons = Joy(buttons=[int(v) for v in config.buttons])
+        self.buttons.header.frame_id = self.frame_id
         self.t0 = None
         self.published = 0
         self.silent_ticks = 0
@@ -71,6 +84,9 @@ class HapticDevice(Node):
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x), float(y), \
             float(z)
         self.pub.publish(msg)
+        if self.published % BUTTONS_EVERY == 0:
+            self.buttons.header.stamp = msg.header.stamp
+            self.buttons_pub.publish(self.buttons)
         self.published += 1
 
     def on_diagnostics(self, status):

@@ -31,9 +31,9 @@ from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension, String
 
 JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catches up
@@ -100,6 +100,7 @@ class Remote(Node):
         self.states_received = 0
         self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', self.on_joint_state, newest)
+        self.enable_sub = self._enable_subscription(p.enable_topic, p.enable_button)
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
         self._timer_start = self._now()
@@ -150,7 +151,22 @@ class Remote(Node):
         if not result.accepted:
             self.get_logger().warn(
                 f'dropped command pose: {result.reason} ({stats.nan_drops} non-finite, '
-                f'{stats.out_of_order} out of order so far)', throttle_duration_sec=1.0)
+                f'{stats.out_of_order} out of order, {stats.duplicates} repeated so far)',
+                throttle_duration_sec=1.0)
+
+    def _enable_subscription(self, topic, button):
+        """Subscribe to the enable input (Bool, or a Joy button), if one is configured."""
+        if not topic:
+            return None
+        deadman = self.loop.deadman   # best effort: matches devices' sensor-data publishers
+        if button < 0:
+            return self.create_subscription(
+                Bool, topic, lambda msg: deadman.press(self._now(), msg.data),
+                qos_profile_sensor_data)
+        return self.create_subscription(
+            Joy, topic, lambda msg: deadman.press(
+                self._now(), len(msg.buttons) > button and msg.buttons[button] == 1),
+            qos_profile_sensor_data)
 
     def on_joint_state(self, msg):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
@@ -158,6 +174,9 @@ class Remote(Node):
         now = self._now()
         try:
             names = msg.name
+            if len(msg.position) != len(names or JOINT_NAMES) or \
+                    len(msg.velocity) != len(msg.position):
+                raise IndexError('joint state arrays of the wrong length')
             if names != self._names:
                 self._index = [names.index(name) for name in JOINT_NAMES] if names else [0, 1]
                 self._names = names
@@ -264,6 +283,10 @@ class Remote(Node):
         summary['lockstep_late_periods'] = 0 if closed is None else closed.late_periods
         summary['lockstep_dropped_periods'] = 0 if closed is None else closed.dropped_periods
         summary['deadline_misses'] = self.deadlines.misses
+        # More than one publisher on an input (a second master or simulator): reported.
+        summary['command_publishers'] = self.count_publishers(self.pose_sub.topic_name)
+        summary['feedback_publishers'] = 1 if self.state_sub is None else \
+            self.count_publishers(self.state_sub.topic_name)
         if closed is not None:  # the loop's own periods are on the grid: the timer's here
             summary['timer_period_p50'] = RunStats.percentile(self.tick_periods, 50)
             summary['timer_period_p99'] = RunStats.percentile(self.tick_periods, 99)
@@ -274,9 +297,14 @@ class Remote(Node):
         summary = self.summary()
         self.summary_pub.publish(String(data=json.dumps(_strict_json(summary))))
         state = self.loop.watchdog.state
-        bad = summary['constraint_violations'] > 0 or state in (
+        crowded = [f'{summary[k]} publishers on {topic}' for k, topic in (
+            ('command_publishers', 'delayed/command_pose'),
+            ('feedback_publishers', 'joint_states')) if summary[k] > 1]
+        if not self.loop.deadman.enabled(self._now()):
+            crowded.append('not enabled (deadman)')
+        bad = summary['constraint_violations'] > 0 or bool(crowded) or state in (
             WatchdogState.STALE_COMMAND, WatchdogState.STALE_FEEDBACK)
-        status.summary(WARN if bad else OK, state.name)
+        status.summary(WARN if bad else OK, ', '.join([state.name, *crowded]))
         for key, value in summary.items():
             status.add(key, value)
 

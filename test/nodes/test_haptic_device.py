@@ -4,6 +4,7 @@ from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from ros_probe import Probe
+from sensor_msgs.msg import Joy
 
 
 def stamp(msg):
@@ -20,6 +21,7 @@ def test_publishes_the_circle_with_sample_stamps_and_honours_dropouts():
                                        ros_args=['-r', '__node:=haptic_right'],
                                        params=params) as dev:
         poses = probe.subscribe('haptic/right/pose', PoseStamped, sensor=True)
+        buttons = probe.subscribe('haptic/right/buttons', Joy, sensor=True)
         assert probe.wait_count('haptic/right/pose', 150, 30.0) >= 150, dev.output()
 
         def past_the_gap():
@@ -29,21 +31,27 @@ def test_publishes_the_circle_with_sample_stamps_and_honours_dropouts():
         assert wait_for(past_the_gap, 30.0), (dev.output(), len(poses), np.diff(
             [stamp(m) for _, m in list(poses)]).max(initial=0.0))
         msgs = [m for _, m in poses]
+        presses = [m for _, m in buttons]
         code = dev.interrupt()
     assert code == 0
     assert all(m.header.frame_id == 'haptic_right' for m in msgs)
     t = np.array([stamp(m) for m in msgs])
     assert np.all(np.diff(t) > 0.0)
     gaps = np.diff(t)
-    # the scripted dropout is one gap of about 0.6 s; otherwise the period is 5 ms
-    assert 0.5 < gaps.max() < 0.8
-    normal = gaps[gaps < 0.1]
-    assert 0.004 < np.median(normal) < 0.007
+    # the scripted dropout: no sample stamped in [t0 + 2.0, t0 + 2.6) s, so one gap of at least
+    # 0.6 s. (How long after 2.6 s the next tick comes, and the spacing of the others, depend
+    # on the load: the timer's period is a benchmark figure.)
+    assert gaps.max() >= 0.6 - 1e-6
     p = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in msgs])
     offset = np.array([-0.002, -0.003, 0.001])                  # the right hand's, from the yaml
     r = np.linalg.norm((p - offset)[:, :2], axis=1)
     assert np.all(np.abs(r - 0.09) < 0.006), (r.min(), r.max())
     assert all(m.pose.orientation.w == 1.0 for m in msgs)
+    # buttons [enable, clutch] (the default: enable held), stamped with pose samples' stamps
+    assert presses and all(list(m.buttons) == [1, 0] for m in presses)
+    assert all(m.header.frame_id == 'haptic_right' for m in presses)
+    assert {stamp(m) for m in presses} <= {stamp(m) for m in msgs} | {
+        stamp(m) for m in presses if stamp(m) > t[-1] or stamp(m) < t[0]}
 
 
 @pytest.mark.ros

@@ -30,6 +30,12 @@ def _windows(value: Any) -> Optional[str]:
     return None
 
 
+def _buttons(value: Any) -> Optional[str]:
+    if len(value) != 2 or any(v not in (0, 1) for v in value):
+        return f'buttons must be [enable, clutch], each 0 or 1, got {list(value)}'
+    return None
+
+
 def _band(value: Any) -> Optional[str]:
     if len(value) != 2 or not 0.0 < value[0] <= value[1]:
         return f'tremor_band must be [low, high] Hz with 0 < low <= high, got {list(value)}'
@@ -77,6 +83,9 @@ class HapticConfig:
     dropouts: Tuple[float, ...] = param((0.0, 0.0), 'silent windows [t_a, t_b, ...] since the '
                                         'start (s); an empty window is none', check=_windows,
                                         read_only=True)
+    buttons: Tuple[int, ...] = param((1, 0), 'button states published on haptic/<side>/buttons: '
+                                     '[enable (deadman), clutch], 1 = pressed', check=_buttons,
+                                     read_only=True)
 
 
 SCHEMA = Schema(HapticConfig, 'haptic_device')

@@ -2,6 +2,7 @@
 from dataclasses import dataclass
 from typing import Tuple
 
+from ppts_teleop.core.clutch import CLUTCH_BUTTON
 from ppts_teleop.core.params.schema import finite_list, param, positive, Schema
 
 __all__ = ['MasterConfig', 'SCHEMA']
@@ -44,6 +45,9 @@ class MasterConfig:
                                              check=finite_list(3, 'master_offset'),
                                              read_only=True)
     frame_id: str = param('master', 'frame of the commands', read_only=True)
+    clutch_button: int = param(CLUTCH_BUTTON, 'button of haptic/<side>/buttons that is the '
+                               'clutch (either hand; -1: none): no command while held, '
+                               're-indexed on release', lo=-1, hi=63, read_only=True)
     hand_rate: Tuple[float, ...] = param((150.0, 250.0), 'expected rate of each hand (Hz), '
                                          'checked by the diagnostics',
                                          check=finite_list(2, 'hand_rate'), read_only=True)

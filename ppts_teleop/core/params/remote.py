@@ -13,6 +13,7 @@ from typing import Any, Dict, Optional, Tuple
 
 from ppts_teleop.core.controller_practical import PracticalConfig
 from ppts_teleop.core.params.schema import decay, finite_list, param, Schema, section
+from ppts_teleop.core.safety import SafetyConfig
 
 __all__ = ['ControllerParams', 'DiagnosticsParams', 'DynamicParams', 'FeedbackParams',
            'ReferenceParams', 'RemoteConfig', 'SCHEMA', 'TriggerParams', 'WatchdogParams',
@@ -183,6 +184,21 @@ class RemoteConfig:
     diagnostics: DiagnosticsParams = section(DiagnosticsParams)
     state_decimation: int = param(10, 'publish controller_state every N control periods', lo=1,
                                   hi=100000)
+    # Operator safety (core/safety.py; defaults in SafetyConfig).
+    enable_topic: str = param('', 'enable (deadman) input: commands move the robot only while '
+                              'it is held ("" = none, every command passes)', read_only=True)
+    enable_button: int = param(-1, 'enable_topic is std_msgs/Bool (-1) or sensor_msgs/Joy, '
+                               'this button', lo=-1, hi=63, read_only=True)
+    enable_timeout: float = param(SafetyConfig.enable_timeout, 'an enable press older than '
+                                  'this counts as released (s)', lo=1e-3, hi=10.0,
+                                  read_only=True)
+    workspace_box: Tuple[float, ...] = param(SafetyConfig.workspace_box, 'commanded tool '
+                                             'positions kept in [x_min, x_max, y_min, y_max] '
+                                             '(m, robot base; all 0 = no box)',
+                                             check=finite_list(4, 'workspace_box'),
+                                             read_only=True)
+    command_speed_limit: float = param(SafetyConfig.speed_limit, 'largest commanded tool speed '
+                                       '(m/s, 0 = none)', lo=0.0, hi=100.0, read_only=True)
 
     @property
     def dt(self) -> float:
