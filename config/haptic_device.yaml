@@ -21,6 +21,7 @@
     drift_freq: 0.05              # Hz
     noise_std: 0.0005             # m, sensor noise per axis
     dropouts: [0.0, 0.0]          # s since start, [t_a, t_b, ...]; empty window = none
+    buttons: [1, 0]               # published [enable (deadman), clutch], 1 = pressed
 haptic_left:
   ros__parameters:
     side: left

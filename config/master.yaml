@@ -17,3 +17,4 @@ master:
     master_offset: [0.0, 0.0, 0.0]   # m
     frame_id: master
     hand_rate: [150.0, 250.0]     # Hz, expected per hand (diagnostics rate check)
+    clutch_button: 1              # button of haptic/<side>/buttons that is the clutch (-1: none)

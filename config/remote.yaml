@@ -63,3 +63,8 @@ remote:
       command_rate: [50.0, 150.0]            # delayed/command_pose rate (Hz): the master's 100 Hz (read-only)
       feedback_rate: [500.0, 1500.0]         # joint_states rate (Hz), separate layout (read-only)
     state_decimation: 10                     # publish controller_state every N control periods
+    enable_topic: ''                         # enable (deadman) input: commands move the robot only while it is held ("" = none, every command passes) (read-only)
+    enable_button: -1                        # enable_topic is std_msgs/Bool (-1) or sensor_msgs/Joy, this button (read-only)
+    enable_timeout: 0.25                     # an enable press older than this counts as released (s) (read-only)
+    workspace_box: [0.0, 0.0, 0.0, 0.0]      # commanded tool positions kept in [x_min, x_max, y_min, y_max] (m, robot base; all 0 = no box) (read-only)
+    command_speed_limit: 0.0                 # largest commanded tool speed (m/s, 0 = none) (read-only)

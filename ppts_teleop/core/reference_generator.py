@@ -31,7 +31,7 @@ the reference.
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Deque, Optional, Tuple
+from typing import Deque, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -120,7 +120,8 @@ class ReferenceGenerator:
         self.duplicates = 0
         self.future = 0
         self.rebases = 0                 # stamp history restarts after a clock jump
-        self._jump = []                  # consecutive samples that disagree with the history
+        # consecutive samples that disagree with the history: (stamp, arrival, q)
+        self._jump: List[Tuple[float, float, np.ndarray]] = []
         self.stamp_in_use = math.nan
         self._min_delay = 0.0
 

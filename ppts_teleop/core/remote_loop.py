@@ -62,10 +62,15 @@ def _norm(values):
     return math.sqrt(sum([v * v for v in values]))
 
 
+def _box(values: Sequence[float]) -> Tuple[float, float, float, float]:
+    x_min, x_max, y_min, y_max = (float(v) for v in values)
+    return x_min, x_max, y_min, y_max
+
+
 def safety_config(p: RemoteConfig) -> SafetyConfig:
     """Return the SafetyConfig of the remote's config ``p``."""
     return SafetyConfig(require_enable=bool(p.enable_topic), enable_timeout=p.enable_timeout,
-                        workspace_box=tuple(p.workspace_box), speed_limit=p.command_speed_limit)
+                        workspace_box=_box(p.workspace_box), speed_limit=p.command_speed_limit)
 
 
 class RunStats:

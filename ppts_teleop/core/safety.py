@@ -15,7 +15,7 @@ stale-command policy then brings the robot to rest there): the robot does not mo
 """
 from dataclasses import dataclass
 import math
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -94,7 +94,7 @@ class CommandLimits:
         self.speed_limited = 0
         self._last: Optional[Tuple[float, np.ndarray]] = None   # (stamp s, position m)
 
-    def limit(self, stamp: float, position: Sequence[float]) -> np.ndarray:
+    def limit(self, stamp: float, position: Union[Sequence[float], np.ndarray]) -> np.ndarray:
         """Return ``position`` (m, x y [z]) inside the box and within the speed limit."""
         p = np.array(position, dtype=float)
         box = self.config.workspace_box

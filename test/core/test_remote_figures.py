@@ -1,4 +1,5 @@
 """RemoteLoop figures: repeats apart from out-of-order, latency only on fresh commands, clocks."""
+import dataclasses
 import math
 from pathlib import Path
 
@@ -56,8 +57,8 @@ def test_latency_leaves_out_periods_on_a_stale_command(remote_params):
     assert summary['stale_command_entries'] == 1
     assert latency.size > 0
     # Fresh: stamp 0.5 s old at arrival, used for at most command_timeout after it.
-    assert latency.max() <= 0.5 + remote_params['command_timeout'] + 1e-9
-    assert summary['e2e_latency_p99'] <= 0.5 + remote_params['command_timeout'] + 1e-9
+    assert latency.max() <= 0.5 + remote_params.watchdog.command_timeout + 1e-9
+    assert summary['e2e_latency_p99'] <= 0.5 + remote_params.watchdog.command_timeout + 1e-9
     assert summary['e2e_latency_other_clock'] == 0 and summary['e2e_latency_note'] == ''
 
 
@@ -86,7 +87,7 @@ def test_a_stamp_from_the_future_is_dropped_and_the_link_carries_on(remote_param
 
 def test_with_a_deadman_configured_commands_pass_only_while_it_is_held(remote_params):
     """No press: nothing reaches the reference (the robot does not move); a press: it does."""
-    loop = RemoteLoop({**remote_params, 'enable_topic': 'enable'})
+    loop = RemoteLoop(dataclasses.replace(remote_params, enable_topic='enable'))
     assert not loop.on_pose(0.0, -0.5, [0.05, 0.0, 0.0]).accepted
     assert not loop.reference.ready
     loop.deadman.press(0.01, True)
@@ -98,8 +99,8 @@ def test_with_a_deadman_configured_commands_pass_only_while_it_is_held(remote_pa
 
 
 def test_the_workspace_box_and_speed_limit_act_on_commands_and_are_counted(remote_params):
-    loop = RemoteLoop({**remote_params, 'workspace_box': [0.2, 0.3, -0.05, 0.05],
-                       'command_speed_limit': 1.0})
+    loop = RemoteLoop(dataclasses.replace(remote_params, workspace_box=(0.2, 0.3, -0.05, 0.05),
+                                          command_speed_limit=1.0))
     assert loop.on_pose(0.0, -0.5, [0.0, 0.0, 0.0]).accepted          # base (0.25, 0)
     assert loop.on_pose(0.01, -0.49, [0.0, 0.5, 0.0]).accepted        # y clamped to 0.05,
     summary = loop.summary()                                            # then 1 cm at 1 m/s
