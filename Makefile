@@ -67,7 +67,7 @@ paper-results: build
 	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/paper_results --out out/paper_results
 
 bench: build
-	$(ROS_ENV) $(PY) -m ppts_teleop.tools.bench
+	$(ROS_ENV) $(PY) -m ppts_teleop.bench
 
 clean:
 	rm -rf build install log $(STAMPS)

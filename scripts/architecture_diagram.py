@@ -18,7 +18,7 @@ PKG = REPO / 'ppts_teleop'
 
 # (floor, group, description, files relative to ppts_teleop/, by prefix or exact name)
 GROUPS = [
-    (0, 'bench', 'benchmarks (make bench)', ['tools/bench']),
+    (0, 'bench', 'benchmarks (make bench)', ['bench']),
     (1, 'tools', 'command-line tools: paper_results, demo, report, replay, bags, two-host',
      ['tools/']),
     (2, 'nodes', 'rclpy nodes: ROS wiring only; parameters, runtime, background listener',
@@ -26,23 +26,26 @@ GROUPS = [
     (3, 'teleop loops', 'what a node and the replay both run',
      ['core/master_loop.py', 'core/relay_loop.py', 'core/remote_loop.py',
       'core/teleop_pipeline.py']),
-    (4, 'operator & link', 'hands, fusion, delay, reference, watchdog',
-     ['core/operator.py', 'core/kalman_fusion.py', 'core/delay_line.py',
-      'core/reference_generator.py', 'core/watchdog.py', 'core/deadline.py']),
-    (4, 'simulation', 'hardware + the one loop',
+    (4, 'parameters', 'one schema per node: declarations, params files, typed configs',
+     ['core/params/']),
+    (5, 'operator & link', 'hands, fusion, clutch, delay, reference, watchdog, safety',
+     ['core/operator.py', 'core/kalman_fusion.py', 'core/clutch.py', 'core/delay_line.py',
+      'core/reference_generator.py', 'core/watchdog.py', 'core/deadline.py',
+      'core/safety.py']),
+    (5, 'simulation', 'hardware + the one loop',
      ['core/sim_hardware.py', 'core/closed_loop.py', 'core/simulator.py']),
-    (4, 'paper', 'printed law, comparison, IV.A',
+    (5, 'paper', 'printed law, comparison, IV.A',
      ['core/controller_paper.py', 'core/comparison.py', 'core/planar_robot.py']),
-    (5, 'control', 'ControlStep + Controller, the practical law, its config and admissible T, '
+    (6, 'control', 'ControlStep + Controller, the practical law, its config and admissible T, '
      'sigma, EBLF, constraints, triggers',
      ['core/controller.py', 'core/controller_practical.py', 'core/practical_config.py',
       'core/settling_time.py', 'core/controller_kernel.py', 'core/sigma.py', 'core/eblf.py',
       'core/constraints.py', 'core/trigger', 'core/reference.py']),
-    (6, 'robot', 'model, kinematics, plant, predictor',
+    (7, 'robot', 'model, kinematics, plant, predictor',
      ['core/robot_model.py', 'core/scara.py', 'core/plant.py', 'core/dynamics2.py',
       'core/feedback_predictor.py']),
-    (6, 'bags', 'rosbag2 read/write', ['core/bags/', 'core/bag_io.py']),
-    (7, 'base', 'errors, numerics switch', ['core/errors.py', 'core/numerics.py',
+    (7, 'bags', 'rosbag2 read/write', ['core/bags/', 'core/bag_io.py']),
+    (8, 'base', 'errors, numerics switch', ['core/errors.py', 'core/numerics.py',
                                             'core/__init__.py', '__init__.py']),
 ]
 

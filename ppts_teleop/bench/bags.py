@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from ppts_teleop.core import bag_io
-from ppts_teleop.tools.probe import Probe
+from ppts_teleop.nodes.background import BackgroundNode as Probe
 
 __all__ = ['run', 'make_bench_bag']
 

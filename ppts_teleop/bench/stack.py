@@ -34,7 +34,7 @@ class _Listener:
         from diagnostic_msgs.msg import DiagnosticArray
         from std_msgs.msg import String
 
-        from ppts_teleop.tools.probe import Probe
+        from ppts_teleop.nodes.background import BackgroundNode as Probe
 
         self.probe = Probe('bench_stack_listener')
         self.summary, self.diagnostics = {}, {}

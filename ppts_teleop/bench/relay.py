@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
+from ppts_teleop.nodes.background import BackgroundNode as Probe
 from ppts_teleop.tools.launcher import config_file, Graph
-from ppts_teleop.tools.probe import Probe
 
 __all__ = ['cpu_seconds', 'run']
 

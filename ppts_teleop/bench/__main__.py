@@ -5,8 +5,7 @@ import sys
 import time
 
 # Each module has run() -> dict of figures.
-MODULES = ['bench_controller', 'bench_replay', 'bench_relay', 'bench_remote', 'bench_bags',
-           'bench_stack']
+MODULES = ['controller', 'replay', 'relay', 'remote', 'bags', 'stack']
 
 
 def main(argv=None):
@@ -14,7 +13,7 @@ def main(argv=None):
     names = (sys.argv[1:] if argv is None else argv) or MODULES
     results = {}
     for name in names:
-        module = importlib.import_module(f'ppts_teleop.tools.{name}')
+        module = importlib.import_module(f'ppts_teleop.bench.{name}')
         started = time.monotonic()
         print(f'== {name}', flush=True)
         figures = module.run()

@@ -1,0 +1,1 @@
+"""Benchmarks (`make bench`): speed and CPU figures, printed, never asserted in tests."""
