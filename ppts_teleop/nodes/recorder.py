@@ -242,10 +242,13 @@ class _TakeLoop:
                     self._subs.append((topic, sub))
                 except BagError as exc:
                     self._report(exc)
-            try:
-                self._write(self._take())
-            except Exception as exc:  # reported; the other messages are still recorded
-                self._report(exc)
+            # Under sim time, what arrives before the first /clock waits in the readers' queues
+            # (RECORD_DEPTH deep) and is stamped on that clock, not at time 0.
+            if stopping or not self._sim_time or self._clock.now().nanoseconds > 0:
+                try:
+                    self._write(self._take())
+                except Exception as exc:  # reported; the other messages are still recorded
+                    self._report(exc)
             if time.monotonic() - flushed >= FLUSH_PERIOD:
                 flushed = time.monotonic()
                 try:
