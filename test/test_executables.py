@@ -35,6 +35,11 @@ TOOL_ARGS = {
     'bag_reindex': lambda tmp: [harness.make_test_bag(tmp / 'reindex')],
 }
 
+# How long a SIGINT may take to end a tool, from its mechanism, not from a timing: teleop_demo
+# stops six process groups one after the other (each given the launcher's 10 s before a
+# SIGKILL) and then writes its report from the bag; a node or a plain tool gets 10 s.
+STOP_TIMEOUT = {'teleop_demo': 6 * 10.0 + 60.0}
+
 
 def test_setup_declares_the_product_nodes():
     """The node graph of the product is all there."""
@@ -69,7 +74,7 @@ def test_starts_and_exits_zero_on_sigint(exe, tmp_path):
                 time.sleep(1.0)
                 assert proc.alive(), f'{exe} ended by itself:\n{proc.output()}'
         finally:
-            status = proc.interrupt(timeout=10.0)
+            status = proc.interrupt(timeout=STOP_TIMEOUT.get(exe, 10.0))
     assert status == 0, f'{exe} exit status {status} after SIGINT:\n{proc.output()}'
 
 

@@ -4,6 +4,7 @@ from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from ros_probe import Probe
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Joy
 
 
@@ -11,25 +12,46 @@ def stamp(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+STEP_NS = 5_000_000  # one 200 Hz device period of simulated time
+
+
+def run_clock(probe, dev, poses, seconds, start_ns=100 * 10 ** 9):
+    """
+    Drive the device's /clock in 5 ms steps, each once its sample of the step is out.
+
+    Lockstep on simulated time: how busy the machine is changes how long this takes, never
+    what the device publishes. A step with no sample (the scripted dropout) moves on after a
+    short wait.
+    """
+    clock_pub = probe.publisher('/clock', Clock, qos=10)
+    assert wait_for(lambda: clock_pub.get_subscription_count() > 0, 30.0), dev.output()
+    now_ns = start_ns
+    for _ in range(int(seconds * 1e9) // STEP_NS):
+        now_ns += STEP_NS
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(now_ns, 10 ** 9)
+        clock_pub.publish(msg)
+        wait_for(lambda: poses and stamp(poses[-1][1]) >= now_ns * 1e-9 - 1e-12, 0.05,
+                 interval=0.0005)
+
+
 @pytest.mark.ros
 @pytest.mark.slow
 def test_publishes_the_circle_with_sample_stamps_and_honours_dropouts():
-    # no ramp-in so the radius is checked from the first sample; silent from 2.0 s to 2.6 s
-    # (late enough for the probe to be discovered before it)
-    params = {'side': 'right', 'ramp_time': 0.0, 'dropouts': [2.0, 2.6], 'rate': 200.0}
+    # on simulated time, driven by the test (the dropout happens after the probe is connected,
+    # however long discovery takes); no ramp-in so the radius is checked from the first sample;
+    # silent from 2.0 s to 2.6 s of the drawing
+    params = {'side': 'right', 'ramp_time': 0.0, 'dropouts': [2.0, 2.6], 'rate': 200.0,
+              'use_sim_time': True}
     with Probe() as probe, NodeProcess('haptic_device', params_file=config('haptic_device.yaml'),
                                        ros_args=['-r', '__node:=haptic_right'],
                                        params=params) as dev:
         poses = probe.subscribe('haptic/right/pose', PoseStamped, sensor=True)
         buttons = probe.subscribe('haptic/right/buttons', Joy, sensor=True)
-        assert probe.wait_count('haptic/right/pose', 150, 30.0) >= 150, dev.output()
-
-        def past_the_gap():
-            t = np.array([stamp(m) for _, m in list(poses)])
-            gaps = np.diff(t)
-            return gaps.size and gaps.max() > 0.5 and t[-1] - t[np.argmax(gaps) + 1] > 0.3
-        assert wait_for(past_the_gap, 30.0), (dev.output(), len(poses), np.diff(
-            [stamp(m) for _, m in list(poses)]).max(initial=0.0))
+        assert wait_for(lambda: probe.node.count_publishers('haptic/right/pose') > 0, 30.0), \
+            dev.output()
+        run_clock(probe, dev, poses, 3.5)
+        assert wait_for(lambda: len(poses) >= 3.5 / 0.005 * 0.5, 30.0), (dev.output(), len(poses))
         msgs = [m for _, m in poses]
         presses = [m for _, m in buttons]
         code = dev.interrupt()
