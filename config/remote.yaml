@@ -63,6 +63,7 @@ remote:
       command_rate: [50.0, 150.0]            # delayed/command_pose rate (Hz): the master's 100 Hz (read-only)
       feedback_rate: [500.0, 1500.0]         # joint_states rate (Hz), separate layout (read-only)
     state_decimation: 10                     # publish controller_state every N control periods
+    command_keepalive: 0.1                   # while controlling, re-send the held effort command after this long without one (s, 0 = off; below scara_sim's command_timeout); no trigger event
     enable_topic: ''                         # enable (deadman) input: commands move the robot only while it is held ("" = none, every command passes) (read-only)
     enable_button: -1                        # enable_topic is std_msgs/Bool (-1) or sensor_msgs/Joy, this button (read-only)
     enable_timeout: 0.25                     # an enable press older than this counts as released (s) (read-only)

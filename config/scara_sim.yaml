@@ -12,4 +12,8 @@ scara_sim:
     disturbance_frequency: [8.0, 10.0]  # rad/s
     disturbance_noise_std: 0.0          # N m, held 1 ms, seeded
     disturbance_seed: 0
+    command_timeout: 0.3              # s, no valid effort command for longer: brake (0 = off);
+                                      # > the remote's command_keepalive 0.1 s + link jitter
+    brake_damping: [5.0, 2.0]         # N m s/rad, brake effort -D v (never clipped below the
+                                      # URDF velocity limits 6, 8 rad/s)
     observation_decimation: 1         # composed layout only: publish every N-th joint state

@@ -9,6 +9,8 @@ by step on bag time, so both run exactly the same code. Times are seconds on one
 
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which a
 command and fresh feedback are both present; stale data do not restart it.
+While the remote controls, the held command is re-sent after ``command_keepalive`` s without
+a send (``Tick.keepalive``, core/keepalive.py): no trigger event, the control is unchanged.
 """
 from collections import deque
 from dataclasses import dataclass
@@ -21,6 +23,7 @@ from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.errors import DomainError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
+from ppts_teleop.core.keepalive import KeepAlive
 from ppts_teleop.core.params.remote import controller_dict, RemoteConfig
 from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import (DuplicateStamp, FutureStamp, ReferenceConfig,
@@ -35,7 +38,7 @@ __all__ = ['RunStats', 'RemoteLoop', 'Tick', 'PoseResult', 'controller_dict', 'R
            'OTHER_CLOCK', 'safety_config']
 
 RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspace.offset',
-           'feedback.command_delay', 'feedback.max_age', 'state_decimation')
+           'feedback.command_delay', 'feedback.max_age', 'state_decimation', 'command_keepalive')
 """Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
 # s: a device -> effort latency this large is two clocks' offset (bag time against the wall
@@ -140,6 +143,7 @@ class Tick:
     ``send_zero``: feedback went stale, publish one zero-effort command. ``started``: tracking
     started this period, with ``|z1(0)|`` (rad). ``step``/``u``/``fired``: the controller's output,
     the held command and the joints whose trigger fired (None when no control ran).
+    ``keepalive``: the held command to re-send (no trigger event), or None.
     """
 
     send_zero: bool = False
@@ -149,6 +153,7 @@ class Tick:
     step: Optional[ControlStep] = None
     u: Optional[np.ndarray] = None
     fired: Optional[np.ndarray] = None
+    keepalive: Optional[np.ndarray] = None
 
     @property
     def publish(self) -> bool:
@@ -194,6 +199,7 @@ class RemoteLoop:
         self.last_tick: Optional[float] = None
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
+        self.keepalive = KeepAlive(p.command_keepalive)
 
     def _make_trigger(self, p: RemoteConfig) -> Any:
         t = p.trigger
@@ -228,6 +234,9 @@ class RemoteLoop:
             self.predictor.max_age = config.feedback.max_age
             self.predictor.command_delay = config.feedback.command_delay
             changed.append('feedback')
+        if config.command_keepalive != old.command_keepalive:
+            self.keepalive.period = config.command_keepalive
+            changed.append('command_keepalive')
         return changed
 
     def on_pose(self, now: float, stamp: float, position: Sequence[float]) -> PoseResult:
@@ -292,6 +301,7 @@ class RemoteLoop:
         if decision.send_zero:
             tick.send_zero = True
             self.stats.zero_commands += 1
+            self.keepalive.sent(now)
         if not self.reference.ready:
             return tick
         ref = self.reference.step(now)
@@ -302,6 +312,7 @@ class RemoteLoop:
             self.trigger.reset()  # the plant holds zero, not the trigger's last command
         if self.t_start is None:
             self.t_start = now
+            self.keepalive.sent(now)   # silence counts from the start of control
             self.controller.reset(0.0)
             tick.started = float(np.linalg.norm(
                 self.x1 - ref.x1d + self.controller.bt.delta_kc(0.0)))
@@ -312,7 +323,7 @@ class RemoteLoop:
         if age > self.feedback_max_age:
             # Old state (the plant or this process was descheduled): hold the output.
             self.stats.skipped_periods += 1
-            return tick
+            return self._keep_alive(now, tick)
         self._check_measured()
         x1, x2 = self.x1, self.x2
         if self.feedback_prediction:
@@ -331,7 +342,14 @@ class RemoteLoop:
             self.sent.append((now, u.copy()))
             self.stats.commands_sent += 1
             self.trigger_totals += fired
+            self.keepalive.sent(now)
             self._record_latency(now, decision)
+        return self._keep_alive(now, tick)
+
+    def _keep_alive(self, now: float, tick: Tick) -> Tick:
+        """Set ``tick.keepalive`` to the held u after ``command_keepalive`` s with no send."""
+        if not tick.publish and self.keepalive.due(now):
+            tick.keepalive = self.trigger.u.copy()
         return tick
 
     def _record_latency(self, now: float, decision: Any) -> None:
@@ -407,6 +425,7 @@ class RemoteLoop:
             'skipped_periods': s.skipped_periods,
             'commands_sent': s.commands_sent,
             'zero_commands': s.zero_commands,
+            'keepalive_commands': self.keepalive.count,
             'trigger': self.config.trigger.kind,
             'trigger_beta': list(self.config.trigger.beta),
             'trigger_gamma': list(self.config.trigger.gamma),

@@ -7,7 +7,10 @@ and :meth:`~SimHardware.read` s the joint state. Inside: the RK4 :class:`~ppts_t
 Plant` (eq. 42 form), the seeded disturbance f(t) (:class:`SeededDisturbance`), the actuator
 effort limits (commands are clipped, saturations counted) and the zero-order hold (a command is
 held from its time on, also inside a long advance). Used alike by the ``scara_sim`` node, the
-composed runner, the deterministic replay and the paper's simulation.
+composed runner, the deterministic replay and the paper's simulation. Optionally (``brake``, the
+``scara_sim`` node over DDS; off in the in-process loops) a :class:`~ppts_teleop.core.
+command_watchdog.CommandWatchdog` brakes the plant when no valid command came for
+``command_timeout`` s.
 
 Times are seconds on the caller's clock: ``origin`` is the caller time of plant time 0 (set by
 the first :meth:`~SimHardware.advance` when not given).
@@ -20,6 +23,7 @@ from typing import Deque, Optional, Tuple, TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from ppts_teleop.core.command_watchdog import BrakeConfig, brake_config, CommandWatchdog
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 
@@ -87,7 +91,8 @@ class JointReading:
     """
     One joint state: ``t`` (s, caller clock), ``q`` (rad), ``dq`` (rad/s), ``effort`` (N m).
 
-    ``effort`` is the applied actuator torque (the held command clipped to the limits).
+    ``effort`` is the applied actuator torque (the held command clipped to the limits, or the
+    brake effort of the last step while the command watchdog brakes).
     """
 
     t: float
@@ -103,10 +108,11 @@ class SimHardware:
     plant: the Plant (its ``effort_limit`` clips commands, its ``disturbance`` adds f(t)).
     origin: caller time (s) of plant time 0, or None (set by the first advance).
     max_catch_up: largest time (s) one advance integrates; older backlog is dropped (counted).
+    brake: the command watchdog's BrakeConfig (None: off, the plain zero-order hold).
     """
 
     def __init__(self, plant: Plant, origin: Optional[float] = None,
-                 max_catch_up: float = math.inf):
+                 max_catch_up: float = math.inf, brake: Optional[BrakeConfig] = None):
         """Wrap ``plant`` (see the class docstring)."""
         self.plant = plant
         self.nq = plant.nq
@@ -123,24 +129,27 @@ class SimHardware:
                          else np.broadcast_to(self._limit, (self.nq,)).tolist())
         self._effort_of: Optional[np.ndarray] = None   # the command _effort was clipped from
         self._effort = self.command
+        self.watchdog = CommandWatchdog(brake or BrakeConfig(), self.nq, self._limit)
         self.stats = {'commands_received': 0, 'commands_rejected': 0, 'saturated_commands': 0,
                       'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
 
     @classmethod
-    def from_params(cls, model: 'RobotModel', p: 'SimConfig',
-                    origin: Optional[float] = None) -> 'SimHardware':
+    def from_params(cls, model: 'RobotModel', p: 'SimConfig', origin: Optional[float] = None,
+                    brake: bool = False) -> 'SimHardware':
         """
         Build from the ``scara_sim`` config ``p`` (a SimConfig) for RobotModel ``model``.
 
         ``p`` is a :class:`~ppts_teleop.core.params.scara_sim.SimConfig`. Uses integration_step,
-        effort_limit, initial_position/velocity, max_catch_up and the disturbance_* values.
+        effort_limit, initial_position/velocity, max_catch_up and the disturbance_* values; with
+        ``brake`` (commands over a network) also command_timeout and brake_damping.
         """
         disturbance = SeededDisturbance(p.disturbance_amplitude, p.disturbance_frequency,
                                         p.disturbance_noise_std, p.disturbance_seed)
         plant = Plant(model, p.integration_step, effort_limit=p.effort_limit,
                       disturbance=disturbance if disturbance.active() else None)
         plant.reset(p.initial_position, p.initial_velocity, 0.0)
-        return cls(plant, origin=origin, max_catch_up=p.max_catch_up)
+        return cls(plant, origin=origin, max_catch_up=p.max_catch_up,
+                   brake=brake_config(p) if brake else None)
 
     @property
     def t(self) -> float:
@@ -166,7 +175,7 @@ class SimHardware:
             self.stats['saturated_commands'] += 1
         if at is None:
             self.pending.clear()
-            self.command = data
+            self._hold(data)
         else:
             self.pending.append((at, data))
         return True
@@ -199,12 +208,12 @@ class SimHardware:
             self._integrate(steps, q_out)
         pending = self.pending
         while pending and pending[0][0] <= now + 1e-9:
-            self.command = pending.popleft()[1]
+            self._hold(pending.popleft()[1])
         return steps
 
     def advance_steps(self, steps: int, q_out: Optional[np.ndarray] = None) -> None:
         """Integrate ``steps`` plant steps holding the command; q after each into ``q_out``."""
-        if self.pending:
+        if self.pending or self.watchdog.on:
             if self.origin is None:
                 self.align(0.0)
             self._integrate(steps, q_out)
@@ -212,20 +221,38 @@ class SimHardware:
             self.plant.run(self.command, steps, q_out)
             self.stats['plant_steps'] += steps
 
+    def _hold(self, command: np.ndarray) -> None:
+        """Hold the valid ``command`` from the plant's now on (the watchdog notes it)."""
+        self.command = command
+        self.watchdog.command(self.plant.t)
+
     def _integrate(self, steps, q_out):
-        """Run ``steps`` steps, switching to each pending command at the step of its time."""
-        plant, pending = self.plant, self.pending
+        """
+        Run ``steps`` steps, switching to each pending command at the step of its time.
+
+        With the watchdog on, a held command runs until ``command_timeout`` after it switched
+        in; then every step brakes (the brake effort from that step's v) until the next one.
+        """
+        plant, pending, watchdog = self.plant, self.pending, self.watchdog
         assert self.origin is not None, 'integrated before the origin is known'
         done = 0
         while done < steps:
             t_step = self.origin + plant.t
             while pending and pending[0][0] <= t_step + 1e-9:
-                self.command = pending.popleft()[1]
+                self._hold(pending.popleft()[1])
             if pending:   # steps until the next command's time, at least one
                 ahead = int(math.ceil((pending[0][0] - 1e-9 - t_step) / self.dt - 1e-12))
                 n = min(steps - done, max(1, ahead))
             else:
                 n = steps - done
+            if watchdog.on:
+                left = watchdog.steps_left(plant.t, self.dt)
+                if left == 0:   # no valid command for command_timeout: brake this step
+                    plant.run(watchdog.brake(plant.v), 1,
+                              None if q_out is None else q_out[done:done + 1])
+                    done += 1
+                    continue
+                n = min(n, left)
             plant.run(self.command, n, None if q_out is None else q_out[done:done + n])
             done += n
         self.stats['plant_steps'] += steps
@@ -234,6 +261,8 @@ class SimHardware:
     def read(self) -> 'JointReading':
         """Return the joint state as a :class:`JointReading` (arrays are not modified later)."""
         plant = self.plant
+        if self.watchdog.braking:
+            return JointReading(self.t, plant.q, plant.v, self.watchdog.effort)
         command = self.command
         if command is not self._effort_of:   # clip once per command, not once per read
             self._effort = command if self._limit is None else np.clip(

@@ -118,6 +118,8 @@ class TeleopPipeline:
         command: Optional[np.ndarray] = None
         if tick.send_zero:
             command = np.zeros(2)
+        if tick.keepalive is not None:   # the held command again: the plant's is unchanged
+            command = tick.keepalive
         if tick.publish:
             command = np.array(tick.u, dtype=float)
             self._events[0].append(tick.t)

@@ -4,7 +4,9 @@ Remote side: delayed Cartesian commands -> joint reference -> PPTS controller ->
 Inputs: ``delayed/command_pose`` (geometry_msgs/PoseStamped in the master frame, header.stamp =
 the device sample time), ``joint_states`` (sensor_msgs/JointState of the SCARA).
 Output: ``effort_controller/commands`` (std_msgs/Float64MultiArray, N m), published ONLY when the
-event trigger (eqs. 9-10) fires on some joint, plus one zero command when feedback goes stale.
+event trigger (eqs. 9-10) fires on some joint, plus one zero command when feedback goes stale,
+plus the held command again after ``command_keepalive`` s without one while controlling (a
+keep-alive for scara_sim's command watchdog, no event: ``layout.dim[0].label`` 'keepalive').
 For people and tools: ``remote/desired_joint_states``, ``remote/controller_state``,
 ``remote/trigger_events``, ``remote/summary`` (JSON) and ``/diagnostics``.
 
@@ -22,6 +24,7 @@ from geometry_msgs.msg import PoseStamped
 
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
+from ppts_teleop.core.keepalive import KEEPALIVE_LABEL
 from ppts_teleop.core.params.remote import SCHEMA
 from ppts_teleop.core.params.scara_sim import SCHEMA as SIM_SCHEMA
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
@@ -86,6 +89,9 @@ class Remote(Node):
         self._zero = [0.0, 0.0]
         # Published messages are reused: publish() serializes them at once.
         self._effort = Float64MultiArray()
+        self._keepalive = Float64MultiArray()
+        self._keepalive.layout.dim = [MultiArrayDimension(label=KEEPALIVE_LABEL, size=2,
+                                                          stride=2)]
         self._event = Float64MultiArray()
         self._event.layout.dim = [MultiArrayDimension(label=EVENT_FIELDS, size=5, stride=5)]
         n_state = len(STATE_FIELDS.split(','))
@@ -225,7 +231,7 @@ class Remote(Node):
         tick = self._period(now)
         if tick.send_zero:
             return self._zero
-        return tick.u if tick.publish else None
+        return tick.u if tick.publish else tick.keepalive
 
     def _period(self, now):
         tick = self.loop.control(now)
@@ -241,6 +247,10 @@ class Remote(Node):
                 self.get_logger().warn(
                     f'|z1(0)| = {tick.started:.4f} rad exceeds initial_error_bound = '
                     f'{bound} rad: T was checked for a smaller error')
+        if tick.keepalive is not None:
+            msg = self._keepalive
+            msg.data = tick.keepalive.tolist()
+            self.effort_pub.publish(msg)
         if tick.step is None:
             return tick
         if tick.publish:

@@ -7,7 +7,13 @@ kept). Publishes ``joint_states`` (sensor_msgs/JointState: position rad, velocit
 the applied actuator torque N m) at ``publish_rate`` and ``/diagnostics`` at 1 Hz.
 
 A command is applied from the time it arrives (zero-order hold); a late tick that integrates a
-backlog switches to it at the plant step of its arrival, not retroactively.
+backlog switches to it at the plant step of its arrival, not retroactively. The hold is watched
+(core/command_watchdog.py): with no valid command for ``command_timeout`` (node clock) the plant
+brakes, effort -``brake_damping`` v clipped to the limits, until the next valid command (also
+before the first one); counted (``command_timeouts``), WARN on ``/diagnostics`` ("no effort
+command for X s: braking"). The remote re-sends its held command after ``command_keepalive`` of
+silence, so only a dead or cut-off remote lets the timeout pass. Driven in-process (composed) there
+is no link and no watchdog.
 Simulated time follows the node clock (``use_sim_time`` works): at every timer tick the plant is
 integrated with fixed steps ``integration_step`` up to the clock's now, and the state is stamped
 with the simulated time it belongs to. A late tick catches up at most ``max_catch_up`` seconds;
@@ -47,7 +53,7 @@ class ScaraSim(Node):
         self.model = RobotModel.from_urdf(urdf_path(p.urdf))
         if self.model.nq != len(JOINT_NAMES):
             raise ConfigError(f'{p.urdf} has {self.model.nq} joints, expected 2')
-        self.hardware = SimHardware.from_params(self.model, p)
+        self.hardware = SimHardware.from_params(self.model, p, brake=not driven)
         self.plant = self.hardware.plant
         self.effort_limit = np.asarray(p.effort_limit, dtype=float)
         self.dt = float(p.integration_step)
@@ -128,7 +134,16 @@ class ScaraSim(Node):
         """Report the hardware counters and the plant state."""
         values = dict(self.hardware.stats)
         bad = values['commands_rejected'] > 0 or values['late_ticks'] > 0
-        status.summary(WARN if bad else OK, 'rejected commands or late ticks' if bad else 'ok')
+        messages = ['rejected commands or late ticks'] if bad else []
+        watchdog = self.hardware.watchdog
+        if watchdog.braking and watchdog.last is not None:
+            bad = True
+            messages.append(f'no effort command for {watchdog.age(self.plant.t):.3f} s: braking')
+        elif watchdog.braking:
+            messages.append('no effort command yet: braking')
+        status.summary(WARN if bad else OK, ', '.join(messages) or 'ok')
+        values['braking'] = watchdog.braking
+        values['command_timeouts'] = watchdog.timeouts
         values['states_published'] = self.states_published
         values['sim_time'] = self.plant.t
         values['q'] = self.plant.q.tolist()

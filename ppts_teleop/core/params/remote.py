@@ -4,7 +4,8 @@ Parameters of the ``remote`` node: the schema and the typed config :class:`Remot
 Nested names (``controller.budget1``, ``trigger.dynamic.lambda``, ``workspace.scale`` ...);
 params files nest them as maps. Structural parameters (model, rate, the prescribed performance
 and the controller's gains, the reference filter) are read-only; the trigger, the watchdog
-timeouts, the workspace map and the feedback ages apply from the next control period when set.
+timeouts, the workspace map, the feedback ages and the keep-alive apply from the next control
+period when set.
 The ``controller.*`` fields the remote does not set itself take PracticalConfig's defaults.
 """
 from dataclasses import dataclass, fields
@@ -184,6 +185,10 @@ class RemoteConfig:
     diagnostics: DiagnosticsParams = section(DiagnosticsParams)
     state_decimation: int = param(10, 'publish controller_state every N control periods', lo=1,
                                   hi=100000)
+    command_keepalive: float = param(0.1, 'while controlling, re-send the held effort command '
+                                     'after this long without one (s, 0 = off; below '
+                                     "scara_sim's command_timeout); no trigger event",
+                                     lo=0.0, hi=10.0)
     # Operator safety (core/safety.py; defaults in SafetyConfig).
     enable_topic: str = param('', 'enable (deadman) input: commands move the robot only while '
                               'it is held ("" = none, every command passes)', read_only=True)

@@ -46,6 +46,15 @@ class SimConfig:
                                          '(N m)', lo=0.0, hi=100.0, read_only=True)
     disturbance_seed: int = param(0, 'seed of the disturbance noise', lo=0, hi=2**31 - 1,
                                   read_only=True)
+    command_timeout: float = param(0.3, 'no valid effort command for longer: brake (s, node '
+                                   'clock; 0 = off; > the remote command_keepalive + link '
+                                   'jitter); run separately only (composed: no link, off)',
+                                   lo=0.0, hi=60.0, read_only=True)
+    brake_damping: Tuple[float, ...] = param((5.0, 2.0), 'brake effort -brake_damping * v per '
+                                             'joint after command_timeout (N m s/rad), clipped '
+                                             'to effort_limit', read_only=True,
+                                             check=finite_list(2, 'brake_damping',
+                                                               positive=True))
     observation_decimation: int = param(1, 'driven in-process (remote_composed), joint_states '
                                         'is for tools only: publish every N-th state; run '
                                         'separately it is the control path, never decimated',

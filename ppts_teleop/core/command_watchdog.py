@@ -1,0 +1,106 @@
+"""
+The drive's command watchdog: no valid effort command for ``command_timeout`` -> brake.
+
+The plant holds the last effort command (zero-order hold, which event triggering needs: between
+events nothing is sent). When the remote dies that hold would last forever and the robot would
+be uncontrolled. The remote therefore re-sends its held command after ``command_keepalive`` s of
+silence (``core/remote_loop.py``), and the drive side watches the commands: with none valid for
+``command_timeout`` s it applies the brake effort
+
+    u_b = clip(-D v, -effort_limit, effort_limit)        (D = brake_damping, N m s/rad)
+
+instead of the held command, a safe stop as a drive's SS1 (controlled stop), until the next
+valid command. Before the first command ever it brakes too (the robot is at rest: u_b = 0).
+u_b is evaluated from v at every plant step, as a drive's velocity loop at 1/integration_step
+Hz. Without clipping the kinetic energy E = v'M(q)v/2 then decays as dE/dt = -v'Dv <= -2 mu E,
+mu = min over q of the smallest eigenvalue of D x = lambda M(q) x (the Coriolis terms do no
+work; the SCARA's axes are vertical, gravity does none either); clipped, E still never grows.
+
+Times are plant seconds (``Plant.t``): they follow the caller's clock (the node clock, so
+``use_sim_time`` works) and are monotonic across clock jumps and dropped backlog.
+"""
+from dataclasses import dataclass
+import math
+from typing import Optional, Tuple, TYPE_CHECKING
+
+import numpy as np
+
+from ppts_teleop.core.errors import ConfigError
+
+if TYPE_CHECKING:
+    from ppts_teleop.core.params.scara_sim import SimConfig
+
+__all__ = ['BrakeConfig', 'CommandWatchdog', 'brake_config']
+
+
+@dataclass(frozen=True)
+class BrakeConfig:
+    """``command_timeout`` (s, 0 = off) and ``brake_damping`` D per joint (N m s/rad)."""
+
+    command_timeout: float = 0.0
+    brake_damping: Tuple[float, ...] = (5.0, 2.0)
+
+    def __post_init__(self) -> None:
+        timeout = self.command_timeout
+        if not (math.isfinite(timeout) and timeout >= 0.0):
+            raise ConfigError(f'command_timeout must be finite and >= 0 s, got {timeout}')
+        if not all(math.isfinite(d) and d > 0.0 for d in self.brake_damping):
+            raise ConfigError(f'brake_damping must be finite and > 0, got '
+                              f'{list(self.brake_damping)}')
+
+
+def brake_config(p: 'SimConfig') -> BrakeConfig:
+    """Return the BrakeConfig of the ``scara_sim`` config ``p``."""
+    return BrakeConfig(p.command_timeout, tuple(p.brake_damping))
+
+
+class CommandWatchdog:
+    """
+    When the held command is no longer valid, and the brake effort then (module docstring).
+
+    config: a BrakeConfig (replace it to reconfigure). effort_limit: per joint (N m) or None.
+    """
+
+    def __init__(self, config: BrakeConfig, nq: int,
+                 effort_limit: Optional[np.ndarray] = None):
+        """Watch the commands of an ``nq``-joint plant (module docstring)."""
+        self.config = config
+        self.nq = nq
+        self._limit = None if effort_limit is None else np.broadcast_to(
+            np.asarray(effort_limit, dtype=float), (nq,))
+        self.last: Optional[float] = None   # plant time (s) of the newest valid command
+        self.braking = False
+        self.timeouts = 0                   # times braking began after a valid command
+        self.effort = np.zeros(nq)          # the brake effort of the last braking step (N m)
+
+    @property
+    def on(self) -> bool:
+        """Tell whether the watchdog is enabled (command_timeout > 0)."""
+        return self.config.command_timeout > 0.0
+
+    def command(self, t: float) -> None:
+        """Note a valid command held from plant time ``t`` (s) on: braking ends."""
+        self.last = t
+        self.braking = False
+
+    def age(self, t: float) -> float:
+        """Return the time (s) since the newest valid command at plant time t (inf: none)."""
+        return math.inf if self.last is None else t - self.last
+
+    def steps_left(self, t: float, dt: float) -> int:
+        """Return how many plant steps of ``dt`` s from ``t`` the held command may still run."""
+        if self.last is None:
+            return 0
+        return max(0, int(math.ceil((self.last + self.config.command_timeout - t) / dt - 1e-6)))
+
+    def brake(self, v: np.ndarray) -> np.ndarray:
+        """Return u_b = clip(-D v) (N m) for the joint velocities ``v`` (rad/s); counts entries."""
+        u = -np.asarray(self.config.brake_damping, dtype=float) * v
+        if self._limit is not None:
+            u = np.clip(u, -self._limit, self._limit)
+        if not self.braking:
+            self.braking = True
+            if self.last is not None:
+                self.timeouts += 1
+        self.effort = u
+        return u
