@@ -43,7 +43,9 @@ class SimWorld:
     steps late (seeded jitter). ``mode``: 'circle', 'nan', 'far' (outside the workspace), 'off',
     'pause' (no poses, and the circle's phase stands still, so that it resumes where it stopped).
     With ``lockstep`` the clock advances only once scara_sim has published the state of the
-    current step (or LOCKSTEP_WAIT passed), so a descheduled simulator does not fall behind.
+    current step (or LOCKSTEP_WAIT passed), so a descheduled simulator does not fall behind;
+    and, with ``follow_remote`` (clear it while the remote is dead), once the remote has done its
+    period of the step. :meth:`close` stops the clock and interrupts the processes still alive.
     """
 
     def __init__(self, probe, seed=7, topic='delayed/command_pose', stamp_lag=DELAY):
@@ -57,6 +59,7 @@ class SimWorld:
         self.sent = {'circle': 0, 'nan': 0, 'far': 0}
         self.now_ns = 1000 * 10 ** 9
         self.lockstep = True
+        self.follow_remote = True
         self._states = probe.messages.get('joint_states') or probe.subscribe(
             'joint_states', JointState, qos=qos_profile_sensor_data)
         self._desired = probe.messages.get('remote/desired_joint_states') or probe.subscribe(
@@ -114,7 +117,7 @@ class SimWorld:
         """Tell whether scara_sim, and the remote once tracking, have done the current step."""
         states, desired = self._states, self._desired
         return bool(states) and _stamp_ns(states[-1][1]) >= self.now_ns and (
-            not desired or _stamp_ns(desired[-1][1]) >= self.now_ns)
+            not self.follow_remote or not desired or _stamp_ns(desired[-1][1]) >= self.now_ns)
 
     def run_for(self, seconds, timeout):
         """Wait until ``seconds`` of simulated time have passed (wall ``timeout``)."""
@@ -129,9 +132,13 @@ class SimWorld:
         msg.pose.position.x, msg.pose.position.y = x, y
         return msg
 
-    def close(self):
+    def close(self, *procs):
+        """Stop the clock, then interrupt (SIGINT) each of ``procs`` that is still alive."""
         self._running = False
         self._thread.join(2.0)
+        for proc in procs:
+            if proc.alive():
+                proc.interrupt()
 
 
 def _stamp_ns(msg):

@@ -28,6 +28,7 @@ import harness
 
 import numpy as np
 
+from ppts_teleop.core.keepalive import KEEPALIVE_LABEL
 from ppts_teleop.core.scara import Scara
 from ppts_teleop.tools.teleop_demo import BACKGROUND
 from ppts_teleop.tools.teleop_report import controller_table, last_summary, read_run
@@ -108,10 +109,13 @@ def test_bag_through_the_node_graph(name, tmp_path):
     assert summary['samples_after_T'] > 0
     efforts = run['/effort_controller/commands']
     commands = len(efforts)
-    # Commands are trigger events and the zero efforts sent on stale feedback; the remote
-    # stops (SIGINT, between callbacks) before the recorder, so no pair is cut in two.
-    zeros = sum(1 for _, m in efforts if not any(m.data))
-    assert commands - zeros == len(run['/remote/trigger_events'])
+    # Commands are trigger events, keep-alives (labelled) and the zero efforts sent on stale
+    # feedback; the remote stops (SIGINT, between callbacks) before the recorder, so no pair is
+    # cut in two.
+    keepalives = sum(1 for _, m in efforts if m.layout.dim and m.layout.dim[0].label ==
+                     KEEPALIVE_LABEL)
+    zeros = sum(1 for _, m in efforts if not m.layout.dim and not any(m.data))
+    assert commands - zeros - keepalives == len(run['/remote/trigger_events'])
     assert 0 < summary['commands_sent'] <= summary['control_periods']
     assert 1 / 3 < commands / len(reference['/effort_controller/commands']) < 3.0
     T = summary['T']

@@ -15,6 +15,9 @@ u_b is evaluated from v at every plant step, as a drive's velocity loop at 1/int
 Hz. Without clipping the kinetic energy E = v'M(q)v/2 then decays as dE/dt = -v'Dv <= -2 mu E,
 mu = min over q of the smallest eigenvalue of D x = lambda M(q) x (the Coriolis terms do no
 work; the SCARA's axes are vertical, gravity does none either); clipped, E still never grows.
+:func:`brake_decay` gives mu, and m_min for the speed bound |v| <= sqrt(2 E / m_min). The
+defaults D = (5, 2) N m s/rad give mu = 14.3 1/s on the SCARA and are never clipped below its
+velocity limits (6, 8 rad/s: |D v| <= 30, 16 N m < 40, 20 N m).
 
 Times are plant seconds (``Plant.t``): they follow the caller's clock (the node clock, so
 ``use_sim_time`` works) and are monotonic across clock jumps and dropped backlog.
@@ -29,8 +32,9 @@ from ppts_teleop.core.errors import ConfigError
 
 if TYPE_CHECKING:
     from ppts_teleop.core.params.scara_sim import SimConfig
+    from ppts_teleop.core.robot_model import RobotModel
 
-__all__ = ['BrakeConfig', 'CommandWatchdog', 'brake_config']
+__all__ = ['BrakeConfig', 'CommandWatchdog', 'brake_config', 'brake_decay']
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,25 @@ class BrakeConfig:
 def brake_config(p: 'SimConfig') -> BrakeConfig:
     """Return the BrakeConfig of the ``scara_sim`` config ``p``."""
     return BrakeConfig(p.command_timeout, tuple(p.brake_damping))
+
+
+def brake_decay(model: 'RobotModel', damping: Tuple[float, ...],
+                samples: int = 721) -> Tuple[float, float]:
+    """
+    Return (mu 1/s, m_min kg m^2) of the brake D = ``damping`` on a 2-joint planar ``model``.
+
+    Its M(q) depends on q2 alone (sampled over the joint's range): mu is the smallest
+    eigenvalue of M^-1 D, m_min the smallest of M (module docstring for the bounds they give).
+    """
+    lo = max(-math.pi, float(model.lower_limit[1]))
+    hi = min(math.pi, float(model.upper_limit[1]))
+    d = np.diag(np.asarray(damping, dtype=float))
+    mu, m_min = math.inf, math.inf
+    for q2 in np.linspace(lo, hi, samples):
+        m = model.mass(np.array([0.0, q2]))
+        mu = min(mu, float(np.min(np.linalg.eigvals(np.linalg.solve(m, d)).real)))
+        m_min = min(m_min, float(np.linalg.eigvalsh(m)[0]))
+    return mu, m_min
 
 
 class CommandWatchdog:

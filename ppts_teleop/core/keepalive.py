@@ -35,7 +35,7 @@ class KeepAlive:
 
     @property
     def period(self) -> float:
-        """Return the keep-alive period (s, 0: off)."""
+        """Seconds of silence before a keep-alive (0: off)."""
         return self._period
 
     @period.setter

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ppts_teleop.core.keepalive import KEEPALIVE_LABEL
+
 __all__ = ['read_run', 'figures', 'write_report']
 
 
@@ -92,7 +94,7 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
     out = {key: remote.get(key) for key in (
         'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'e2e_latency_p50',
-        'e2e_latency_p99', 'T', 'deadline_misses')}
+        'e2e_latency_p99', 'T', 'deadline_misses', 'keepalive_commands')}
     out['hand_dropouts'] = _number(last_diagnostic(topics, 'master', 'hand_dropouts', until),
                                    int)
     # The relay's own release - arrival (its recent window), beside the recorder's view above.
@@ -103,12 +105,18 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
     out['relay_delay_p99'] = _percentile(delays, 99)
     out['relay_delay_samples'] = int(delays.size)
     out['commands_recorded'] = len(commands)
-    # Zero efforts the remote sends when joint_states went stale (not trigger events).
-    out['zero_commands_recorded'] = sum(1 for _, msg in commands
-                                        if len(msg.data) and not any(msg.data))
+    # Keep-alives (the held command re-sent after command_keepalive s of silence, labelled) and
+    # the zero efforts sent when joint_states went stale: neither is a trigger event.
+    keepalive = [_is_keepalive(msg) for _, msg in commands]
+    out['keepalive_commands_recorded'] = sum(keepalive)
+    out['zero_commands_recorded'] = sum(1 for (_, msg), alive in zip(commands, keepalive)
+                                        if not alive and len(msg.data) and not any(msg.data))
     out['trigger_events_recorded'] = len(events)
     if out['commands_sent'] and out['control_periods']:
+        # Trigger events per period (the paper's figure), and messages on the wire per period.
         out['command_share'] = out['commands_sent'] / out['control_periods']
+        out['wire_share'] = (out['commands_sent'] + (out['keepalive_commands'] or 0)
+                             + (remote.get('zero_commands') or 0)) / out['control_periods']
     out.update(command_link(commands, events, remote))
     if table and 'lower0' in table:
         margins = [np.minimum(table[f'upper{j}'] - table[f'e1{j}'],
@@ -124,12 +132,19 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
             for k, v in out.items()}
 
 
+def _is_keepalive(msg):
+    """Tell whether an effort command is a keep-alive (labelled so by the remote)."""
+    dim = msg.layout.dim
+    return len(dim) > 0 and dim[0].label == KEEPALIVE_LABEL
+
+
 def command_link(commands, events, remote):
     """
     Bytes/s on ``effort_controller/commands`` and the inter-event times of its messages.
 
-    Bytes are the CDR payloads of the recorded commands over their receive-time span; the
-    inter-event times (s) are those of ``remote/trigger_events`` (remote time, one per command).
+    Bytes are the CDR payloads of all the recorded commands (trigger events, keep-alives and
+    zeros: what the link carries) over their receive-time span; the inter-event times (s) are
+    those of ``remote/trigger_events`` (remote time, one per trigger event).
     """
     from ppts_teleop.core.bag_io import jazzy_typestore
 
@@ -168,7 +183,10 @@ def write_markdown(out, fig):
         ('smallest constraint margin (rad)', 'constraint_margin_min'),
         ('effort commands sent', 'commands_sent'),
         ('control periods (periodic would send one each)', 'control_periods'),
-        ('share of periods with a command', 'command_share'),
+        ('share of periods with a trigger event', 'command_share'),
+        ('messages on effort_controller/commands per period (events, keep-alives, zeros)',
+         'wire_share'),
+        ('keep-alives sent (held command re-sent, no event)', 'keepalive_commands'),
         ('event trigger', 'trigger'),
         ('command inter-event time min (s)', 'command_inter_event_min'),
         ('command inter-event time median (s)', 'command_inter_event_median'),

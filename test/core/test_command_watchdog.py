@@ -1,10 +1,9 @@
-"""The plant's command watchdog: hold for command_timeout, then brake (-D v), in both plant paths."""
+"""The plant's command watchdog: hold for command_timeout, then brake (-D v), both plant paths."""
 import math
 
 import numpy as np
-import scipy.linalg
 
-from ppts_teleop.core.command_watchdog import BrakeConfig
+from ppts_teleop.core.command_watchdog import brake_decay, BrakeConfig
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.scara_sim import SCHEMA as SIM
 from ppts_teleop.core.plant import Plant
@@ -36,13 +35,6 @@ def _plant(model, compiled=None, v0=V0):
 def _hardware(model, compiled=None, v0=V0, origin=0.0):
     return SimHardware(_plant(model, compiled, v0), origin=origin,
                        brake=BrakeConfig(TIMEOUT, tuple(D)))
-
-
-def _mu(model):
-    """min over q2 of the smallest eigenvalue of D x = mu M(q) x (M depends on q2 only), 1/s."""
-    return min(scipy.linalg.eigh(np.diag(D), model.mass(np.array([0.0, q2])),
-                                 eigvals_only=True)[0]
-               for q2 in np.linspace(-np.pi, np.pi, 721))
 
 
 def _energy(model, q, v):
@@ -93,7 +85,7 @@ def test_braking_dissipates_the_kinetic_energy_at_least_at_rate_two_mu(model):
 
     From 3 rad/s on both joints (|D v| = 15, 6 N m: within the limits), sampled every 1 ms.
     """
-    mu = _mu(model)
+    mu, m_min = brake_decay(model, tuple(D))
     assert mu > 14.0    # 1/s: the defaults stop the arm with a time constant below 0.07 s
     hw = SimHardware(_plant(model, v0=[3.0, -3.0]), origin=0.0,
                      brake=BrakeConfig(TIMEOUT, tuple(D)))
@@ -103,9 +95,7 @@ def test_braking_dissipates_the_kinetic_energy_at_least_at_rate_two_mu(model):
         reading = hw.read()
         e = _energy(model, reading.q, reading.dq)
         assert e <= e0 * math.exp(-2.0 * mu * reading.t), k
-    # |v|^2 <= 2 E / m_min: the speed bound that follows (m_min over q2, as mu).
-    m_min = min(np.linalg.eigvalsh(model.mass(np.array([0.0, q2])))[0]
-                for q2 in np.linspace(-np.pi, np.pi, 721))
+    # |v|^2 <= 2 E / m_min: the speed bound that follows.
     reading = hw.read()
     assert np.linalg.norm(reading.dq) <= math.sqrt(2.0 * e0 / m_min) * math.exp(-mu * reading.t)
     assert np.linalg.norm(reading.dq) < 1e-2     # rad/s, from 4.2 rad/s in 0.5 s

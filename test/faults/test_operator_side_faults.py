@@ -36,7 +36,9 @@ def diagnostics_of(bucket, hardware_id):
 
 
 def test_effort_commands_that_are_not_torques():
-    with Probe() as probe, NodeProcess('scara_sim', params_file=config('scara_sim.yaml')) as sim:
+    # The held command is checked for seconds (wall clock): no command watchdog (it would brake).
+    with Probe() as probe, NodeProcess('scara_sim', params_file=config('scara_sim.yaml'),
+                                       params={'command_timeout': 0.0}) as sim:
         states = probe.subscribe('joint_states', JointState)
         diags = probe.subscribe('/diagnostics', DiagnosticArray)
         pub = probe.publisher('effort_controller/commands', Float64MultiArray)

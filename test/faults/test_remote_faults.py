@@ -12,6 +12,9 @@ expectation below is the mechanism's, not the machine's:
   tracks again when commands return;
 - scara_sim SIGKILLed and restarted: exactly one zero-effort command, nothing else until the
   feedback returns, then tracking again; the constraint is never violated;
+- the remote SIGKILLed while tracking: scara_sim holds the last command for command_timeout,
+  then brakes (effort -D v), the kinetic energy decays at least as fast as the brake's bound;
+  the remote restarted: tracking again, the constraint holds;
 - the deadman (enable input) not held, then held, then released: the robot moves only while
   it is held.
 """
@@ -21,6 +24,9 @@ import threading
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from harness import config, NodeProcess, wait_for
 import numpy as np
+from ppts_teleop.core.command_watchdog import brake_decay
+from ppts_teleop.core.params.scara_sim import SCHEMA as SIM_SCHEMA
+from ppts_teleop.core.robot_model import RobotModel, urdf_path
 import pytest
 from rclpy.qos import qos_profile_sensor_data
 from ros_probe import Probe
@@ -31,13 +37,24 @@ from std_msgs.msg import Float64MultiArray, String
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
-def remote_status(bucket):
-    """Return the newest (level, message) of the remote on /diagnostics, or (None, '')."""
+def remote_status(bucket, hardware_id='remote'):
+    """Return the newest (level, message) of ``hardware_id`` on /diagnostics, or (None, '')."""
+    return _status(bucket, hardware_id, lambda status: (status.level, status.message),
+                   (None, ''))
+
+
+def sim_values(bucket):
+    """Return the newest key -> value of scara_sim on /diagnostics ({} if none)."""
+    return _status(bucket, 'scara_sim',
+                   lambda status: {kv.key: kv.value for kv in status.values}, {})
+
+
+def _status(bucket, hardware_id, what, default):
     for _, msg in reversed(list(bucket)):
         for status in msg.status:
-            if status.hardware_id == 'remote':
-                return status.level, status.message
-    return None, ''
+            if status.hardware_id == hardware_id:
+                return what(status)
+    return default
 
 
 def tracking(summaries, after=500, timeout=90.0):
@@ -109,10 +126,7 @@ def test_bad_command_poses_and_bad_joint_states_are_dropped_and_counted():
             assert remote.alive() and sim.alive()
             assert remote.interrupt() == 0
         finally:
-            world.close()
-            for proc in (sim, remote):
-                if proc.alive():
-                    proc.interrupt()
+            world.close(sim, remote)
 
 
 def test_relay_and_scara_sim_killed_and_restarted():
@@ -189,10 +203,7 @@ def test_relay_and_scara_sim_killed_and_restarted():
             assert all(proc.alive() for proc in procs.values())
             assert procs['remote'].interrupt() == 0
         finally:
-            world.close()
-            for proc in procs.values():
-                if proc.alive():
-                    proc.interrupt()
+            world.close(*procs.values())
 
 
 def _stamp_s(msg):
@@ -249,7 +260,90 @@ def test_the_deadman_holds_the_robot_until_pressed_and_when_released():
         finally:
             held['run'] = False
             thread.join(5.0)
-            world.close()
-            for proc in (sim, remote):
-                if proc.alive():
-                    proc.interrupt()
+            world.close(sim, remote)
+
+
+def test_the_remote_killed_while_tracking_the_plant_brakes_and_a_restart_tracks_again():
+    """
+    SIGKILL of the remote mid-run, on simulated time (the clock follows scara_sim alone then).
+
+    Expected: the last command is held (zero-order hold) until command_timeout after the last
+    one that arrived, never sooner; then every state's effort is the brake -D v (v of the start
+    of the tick's last plant step: to the change of v over that step, at most 2/10 of its change
+    over the 1 ms between states); E = v'M v/2 decays at least as exp(-2 mu t) (mu of
+    ``brake_decay``), so the arm comes to rest within sqrt(2 E_b / m_min) / mu of where the brake
+    began, inside its joint limits. The restarted remote tracks again (commands flow, the
+    constraint holds, |z1| within eps after its T); scara_sim counts one timeout.
+    """
+    plant = SIM_SCHEMA.build({})            # the values of scara_sim.yaml (test_params)
+    timeout, damping = plant.command_timeout, np.array(plant.brake_damping)
+    model = RobotModel.from_urdf(urdf_path(plant.urdf))
+    mu, m_min = brake_decay(model, plant.brake_damping)
+    with Probe() as probe:
+        summaries = probe.subscribe('remote/summary', String)
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        joints = probe.messages.get('joint_states') or probe.subscribe(
+            'joint_states', JointState, qos=qos_profile_sensor_data)
+        sim = NodeProcess('scara_sim', params_file=config('scara_sim.yaml'), params=SIM)
+        remote = NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE)
+        world = SimWorld(probe)
+        try:
+            s = tracking(summaries)
+            assert s.get('state') == 'TRACKING', remote.output()
+            assert wait_for(lambda: sim_values(diags).get('command_timeouts') == '0', 30.0)
+            world.follow_remote = False
+            remote.proc.kill()
+            remote.proc.wait(10)
+            killed = world.sim_seconds()       # no command is sent after this
+            world.run_for(timeout + 1.0, 60.0)
+            assert wait_for(lambda: sim_values(diags).get('braking') == 'True', 30.0)
+            level, message = remote_status(diags, 'scara_sim')
+            assert level == DiagnosticStatus.WARN and 'no effort command for' in message, message
+            assert 'braking' in message and sim_values(diags)['command_timeouts'] == '1'
+
+            states = [m for _, m in list(joints) if _stamp_s(m) > killed - 1.0]
+            t = np.array([_stamp_s(m) for m in states])
+            q, v, effort = (np.array([getattr(m, f) for m in states])
+                            for f in ('position', 'velocity', 'effort'))
+            # Held: the effort of 50 ms after the kill (commands in flight delivered by then).
+            held = effort[np.searchsorted(t, killed + 0.05)]
+            same = np.all(effort == held, axis=1)
+            assert np.any(~same & (t > killed)), effort[-5:]
+            b = int(np.argmax(~same & (t > killed)))        # the first braked state
+            h = b
+            while h > 0 and same[h - 1]:
+                h -= 1                                      # the held run began at t[h]
+            assert t[b] >= t[h] + timeout - 1e-3 - 1e-6, (t[h], t[b])  # never sooner
+            assert t[b] <= killed + timeout + 0.01, (killed, t[b])     # + the last in flight
+            braked = slice(b, None)
+            assert t[-1] - t[b] > 0.9
+            step_change = 0.2 * np.abs(np.diff(v[b:], axis=0))
+            assert np.all(np.abs(effort[b + 1:] + damping * v[b + 1:])
+                          <= damping * step_change + 1e-12)
+            energy = np.array([0.5 * vi @ model.mass(qi) @ vi for qi, vi in zip(q, v)])
+            bound = energy[b] * np.exp(-2.0 * mu * (t[braked] - t[b]))
+            assert np.all(energy[braked] <= bound * (1 + 1e-9) + 1e-15), \
+                np.max(energy[braked] - bound)
+            reach = np.sqrt(2.0 * energy[b] / m_min) / mu           # rad: the brake's path
+            assert np.all(np.linalg.norm(q[braked] - q[b], axis=1) <= reach + 1e-9)
+            assert np.linalg.norm(v[-1]) <= np.sqrt(2.0 * energy[b] / m_min) * np.exp(
+                -mu * (t[-1] - t[b])) + 1e-12
+            assert np.all((q > model.lower_limit) & (q < model.upper_limit))
+
+            count = len(summaries)
+            desired = probe.messages['remote/desired_joint_states']
+            seen = len(desired)
+            remote = NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE)
+            assert wait_for(lambda: len(desired) > seen, 60.0), remote.output()
+            world.follow_remote = True
+            assert wait_for(lambda: len(summaries) > count and latest_summary(summaries).get(
+                'samples_after_T', 0) > 500, 90.0), remote.output()
+            s = latest_summary(summaries)
+            assert s['state'] == 'TRACKING' and s['commands_sent'] > 0, s
+            assert s['constraint_violations'] == 0 and s['barrier_violations'] == 0, s
+            assert s['z1_max_after_T'] <= s['eps_bound'], s
+            assert wait_for(lambda: sim_values(diags).get('braking') == 'False', 30.0)
+            assert sim_values(diags)['command_timeouts'] == '1'
+            assert remote.interrupt() == 0 and sim.alive()
+        finally:
+            world.close(sim, remote)

@@ -75,19 +75,18 @@ def test_tracks_the_delayed_circle_with_events_and_survives_stale_and_bad_input(
             assert s['state'] == 'STALE_FEEDBACK' and s['zero_commands'] == 1
             world.run_for(1.2, 10.0)
             final = latest_summary(summaries)
-            # Every published effort command is a trigger event or the one safe zero.
+            # Every published effort command is a trigger event, a keep-alive (the held command
+            # re-sent after command_keepalive of silence) or the one safe zero.
             assert probe.count('effort_controller/commands') == (
-                final['commands_sent'] + final['zero_commands'])
+                final['commands_sent'] + final['keepalive_commands'] + final['zero_commands'])
+            assert sum(1 for _, m in efforts if m.layout.dim) == final['keepalive_commands']
             assert probe.count('remote/trigger_events') == final['commands_sent']
             assert list(efforts[-1][1].data) == [0.0, 0.0]
             assert final['commands_sent'] >= sent_before
             assert all(m.data[1] or m.data[2] for _, m in events)
             assert remote.interrupt() == 0
         finally:
-            world.close()
-            for proc in (sim, remote):
-                if proc.alive():
-                    proc.interrupt()
+            world.close(sim, remote)
 
 
 @pytest.mark.ros
@@ -125,6 +124,4 @@ def test_composed_process_runs_remote_and_sim_in_one_executor():
             assert joints and list(joints[-1][1].name) == ['scara_joint1', 'scara_joint2']
             assert composed.interrupt() == 0
         finally:
-            world.close()
-            if composed.alive():
-                composed.interrupt()
+            world.close(composed)

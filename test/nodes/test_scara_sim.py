@@ -32,7 +32,8 @@ def sim_diagnostics(bucket):
 @pytest.mark.ros
 @pytest.mark.slow
 def test_constant_effort_follows_the_forward_dynamics_and_bad_commands_are_rejected():
-    params = {'initial_position': [0.2, 1.0], 'max_catch_up': 1.0}
+    # One command held for > 0.5 s: the command watchdog (braking after 0.3 s) is off here.
+    params = {'initial_position': [0.2, 1.0], 'max_catch_up': 1.0, 'command_timeout': 0.0}
     with Probe() as probe, NodeProcess('scara_sim', params_file=config('scara_sim.yaml'),
                                        params=params) as sim:
         states = probe.subscribe('joint_states', JointState)

@@ -4,7 +4,8 @@ The main job: the whole graph for a short run, then its report (summary.json, .m
 No wall-clock figure is asserted here (the machine is shared): timing targets are benchmark
 figures (``make bench``). What is checked is the mechanism: every process exits 0, the report
 is complete, the relay forwards every command unchanged and in order and never early, commands
-are sent on trigger events only, and the counters the report gains are there. No count is
+are trigger events, keep-alives (labelled) or stale-feedback zeros only, and the counters the
+report gains are there. No count is
 compared with a number of periods that ran (that depends on the load): the bounds used are the
 mechanism's (at most one command per control period; the relay's delay never below 0.5 s).
 """
@@ -39,7 +40,7 @@ def run(demo):
 KEYS = ['z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'relay_delay_p50',
         'relay_delay_p99', 'e2e_latency_p50', 'e2e_latency_p99', 'deadline_misses',
-        'hand_dropouts', 'cpu_cores_total']
+        'hand_dropouts', 'cpu_cores_total', 'keepalive_commands', 'keepalive_commands_recorded']
 
 
 @pytest.mark.slow
@@ -111,10 +112,10 @@ def test_relay_forwards_every_command_unchanged_in_order_and_never_early(demo, r
 @pytest.mark.slow
 @pytest.mark.ros
 def test_commands_only_on_events_and_the_counters(demo):
-    """Commands = trigger events (+ zero efforts on stale feedback), below one per period."""
+    """Commands = trigger events (+ keep-alives, + zeros on stale feedback), events <= periods."""
     _, summary, _ = demo
     assert summary['commands_recorded'] == summary['trigger_events_recorded'] \
-        + summary['zero_commands_recorded']
+        + summary['zero_commands_recorded'] + summary['keepalive_commands_recorded']
     # The remote's self-report is older than the end of the recording (by up to its period,
     # more under load): it counts commands the recorder has received.
     assert 0 < summary['commands_sent'] <= summary['commands_recorded']
