@@ -301,7 +301,10 @@ def test_the_remote_killed_while_tracking_the_plant_brakes_and_a_restart_tracks_
             assert level == DiagnosticStatus.WARN and 'no effort command for' in message, message
             assert 'braking' in message and sim_values(diags)['command_timeouts'] == '1'
 
-            states = [m for _, m in list(joints) if _stamp_s(m) > killed - 1.0]
+            # One state per stamp (a tick on an unchanged clock publishes its state again).
+            states = sorted({_stamp_s(m): m for _, m in list(joints)
+                             if _stamp_s(m) > killed - 1.0}.items())
+            states = [m for _, m in states]
             t = np.array([_stamp_s(m) for m in states])
             q, v, effort = (np.array([getattr(m, f) for m in states])
                             for f in ('position', 'velocity', 'effort'))
