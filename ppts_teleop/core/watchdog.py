@@ -5,15 +5,17 @@ States (evaluated at every control step, local clock, seconds):
 
 - ``WAITING``: no command sample or no joint feedback has ever arrived. Nothing is published;
   tracking (and the PPTS clock t0) has not started.
-- ``TRACKING``: both are fresh. The controller runs and the event trigger decides what is sent.
+- ``TRACKING``: both are fresh. The controller runs and the event trigger decides what is sent
+  (plus the keep-alive of the held command, core/keepalive.py, here and in STALE_COMMAND).
 - ``STALE_COMMAND``: no new command pose for more than ``command_timeout`` while feedback is
   fresh. The reference holds the last commanded pose and its velocity decays to zero (the
   reference filter's input is held), the controller keeps running, so the robot comes to rest at
   the last commanded pose and holds it. Fresh commands resume tracking without a reset.
 - ``STALE_FEEDBACK``: no joint state for more than ``feedback_timeout``. Without feedback the
   controller cannot act safely: no new effort is computed from old data. Exactly one zero-effort
-  command is published on entering the state (the plant's zero-order hold then holds zero), and
-  nothing else until feedback is fresh again. On recovery ``resumed`` is set once so that the
+  command is published on entering the state (the plant's zero-order hold then holds zero, and
+  scara_sim's command watchdog brakes after its own timeout: no keep-alives here), and nothing else
+  until feedback is fresh again. On recovery ``resumed`` is set once so that the
   caller restarts the event trigger (its held command is no longer what the plant applies).
   Stale feedback takes precedence over a stale command.
 
