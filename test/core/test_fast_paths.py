@@ -1,0 +1,19 @@
+"""The operator model and the fusion reproduce the references of their former implementation."""
+import numpy as np
+
+import pytest
+
+from fast_path_scenarios import DATA, fusion_outputs, operator_outputs
+
+
+@pytest.mark.parametrize('name, outputs', [('operator', operator_outputs),
+                                           ('fusion', fusion_outputs)])
+def test_outputs_equal_the_reference(name, outputs):
+    expected = np.load(DATA / f'{name}_reference.npz')
+    got = outputs()
+    assert sorted(got) == sorted(expected.files)
+    for key in expected.files:
+        assert got[key].shape == expected[key].shape, key
+        np.testing.assert_allclose(got[key], expected[key], rtol=0.0, atol=1e-12, err_msg=key)
+        # in practice to the bit: the same operations in the same order
+        assert np.array_equal(got[key], expected[key], equal_nan=True), key
