@@ -135,7 +135,10 @@ class HandFusion:
         self.restarts = 0
         self._relative = np.zeros(3)
         self._kf = KalmanFilter(dim_x=6, dim_z=3)
-        self._kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])      # H = [I, 0]
+        self._kf.H = self._H = np.hstack([np.eye(3), np.zeros((3, 3))])      # H = [I, 0]
+        # F and Q of the filter, rewritten in place for each step dt (filterpy's predict()
+        # reads them and keeps neither)
+        self._kf.F, self._kf.Q = _I6.copy(), np.zeros((6, 6))
         self.reset()
 
     def reset(self) -> None:
@@ -147,18 +150,18 @@ class HandFusion:
 
     # ----------------------------------------------------------------------------- model
     @staticmethod
-    def _F(dt: float) -> Vector:
-        F = _I6.copy()
+    def _F(dt: float, F: Optional[Vector] = None) -> Vector:
+        F = _I6.copy() if F is None else F
         F[0, 3] = F[1, 4] = F[2, 5] = dt                             # p' = p + dt v
         return F
 
-    def _Q(self, dt: float) -> Vector:
+    def _Q(self, dt: float, Q: Optional[Vector] = None) -> Vector:
         # Q = q [[dt^3/3 I, dt^2/2 I], [dt^2/2 I, dt I]]: filterpy's
         # Q_continuous_white_noise(dim=2, dt, q, block_size=3, order_by_dim=False), written out
         # because it is built for every sample (a test checks they agree).
         q = self.config.accel_psd
         a, b, c = q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt
-        Q = np.zeros((6, 6))
+        Q = np.zeros((6, 6)) if Q is None else Q
         Q.flat[_Q_INDEX] = (a, a, a, b, b, b, b, b, b, c, c, c)
         return Q
 
@@ -183,12 +186,13 @@ class HandFusion:
         if side not in SIDES:
             raise DomainError(f'side must be one of {SIDES}, got {side!r}')
         counts = self.counters[side]
-        z = np.asarray(position, dtype=float).reshape(-1)
-        if z.shape != (3,) or not all(map(math.isfinite, z.tolist())) or not math.isfinite(
+        values = position if type(position) is tuple else np.asarray(
+            position, dtype=float).reshape(-1).tolist()            # the node's (x, y, z): as is
+        if len(values) != 3 or not all(map(math.isfinite, values)) or not math.isfinite(
                 stamp_s):
             counts['dropped_nonfinite'] += 1
             return False
-        if float(np.abs(z).max()) > self.config.max_position:
+        if max(map(abs, values)) > self.config.max_position:
             counts['dropped_out_of_range'] += 1
             return False
         stamp = float(stamp_s)
@@ -196,7 +200,7 @@ class HandFusion:
         if last is not None and stamp <= last:
             counts['dropped_out_of_order'] += 1
             return False
-        z = z - self._offset[side]
+        z = np.array(values, dtype=float) - self._offset[side]
         if self._t is None or stamp - self._t > self.config.hand_timeout:
             if self._t is not None:
                 self.restarts += 1
@@ -228,12 +232,15 @@ class HandFusion:
         snapshot = (self._t, kf.x.copy(), kf.P.copy())
         dt = stamp - self._t
         if dt > 0.0:
-            kf.predict(F=self._F(dt), Q=self._Q(dt))                 # x = F x; P = F P F' + Q
+            self._F(dt, kf.F)
+            self._Q(dt, kf.Q)
+            kf.predict()                                             # x = F x; P = F P F' + Q
         self._t = stamp
         if learn:
             self._learn_offset(side, stamp, z)
         zc = self._corrected(side, z)
-        kf.update(zc.reshape(3, 1), R=self._R[side])                             # y = z - H x;
+        kf.R = self._R[side]
+        kf.update(zc.reshape(3, 1), H=self._H)   # z a column already; y = z - H x;
         # S = H P H' + R; K = P H' S^-1; x = x + K y; P = (I - K H) P
         self._commit(side, stamp, z, replay=not learn, history_entry=snapshot)
 

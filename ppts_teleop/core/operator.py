@@ -189,14 +189,8 @@ class OperatorHand:
         s, ds = smoothstep(t / ramp)
         return s, ds / ramp, ramp * _smoothstep_integral(t / ramp)
 
-    def intended(self, t: float) -> Tuple[Vector, Vector]:
-        """
-        Intended pen position (m) and velocity (m/s) at ``t``: circle plus slow drift.
-
-        The circle: radius r(t) = R s(t), phase
-        theta(t) = phi0 + d w [S(t) + s(t) (a/W)(cos(phiv) - cos(W t + phiv))],
-        so the angular speed is w s(t) (1 + a sin(W t + phiv)) once the ramp is over.
-        """
+    def _circle(self, t: float) -> Tuple[float, float, float, float]:
+        """Radius r (m), dr/dt (m/s), phase theta (rad) and dtheta/dt (rad/s) at ``t``."""
         c = self.config
         s, ds, big_s = self._ramp(t)
         w = 2.0 * math.pi / c.period
@@ -207,25 +201,44 @@ class OperatorHand:
         dwave = a * math.sin(big_w * t + self._speed_phase)
         theta = c.start_phase + c.direction * w * (big_s + s * wave)
         dtheta = c.direction * w * (s + ds * wave + s * dwave)
-        r, dr = c.radius * s, c.radius * ds
-        pos = self._centre.copy()
+        return c.radius * s, c.radius * ds, theta, dtheta
+
+    def intended(self, t: float) -> Tuple[Vector, Vector]:
+        """
+        Intended pen position (m) and velocity (m/s) at ``t``: circle plus slow drift.
+
+        The circle: radius r(t) = R s(t), phase
+        theta(t) = phi0 + d w [S(t) + s(t) (a/W)(cos(phiv) - cos(W t + phiv))],
+        so the angular speed is w s(t) (1 + a sin(W t + phiv)) once the ramp is over.
+        """
+        r, dr, theta, dtheta = self._circle(t)
+        pos = self._intended_position(t, r, theta)
         vel = np.zeros(3)
         i, j = self._axes
-        pos[i] += r * math.cos(theta)
-        pos[j] += r * math.sin(theta)
         vel[i] = dr * math.cos(theta) - r * math.sin(theta) * dtheta
         vel[j] = dr * math.sin(theta) + r * math.cos(theta) * dtheta
         arg = 2.0 * math.pi * self._drift_freq * t + self._drift_phase
-        pos += self._drift_amp * np.sin(arg).sum(axis=1)
         vel += self._drift_amp * (2.0 * math.pi * self._drift_freq * np.cos(arg)).sum(axis=1)
         return pos, vel
+
+    def _intended_position(self, t: float, r: float, theta: float) -> Vector:
+        """Circle point of radius ``r`` and phase ``theta`` plus the drift at ``t`` (m)."""
+        pos = self._centre.copy()
+        i, j = self._axes
+        pos[i] += r * math.cos(theta)
+        pos[j] += r * math.sin(theta)
+        arg = 2.0 * math.pi * self._drift_freq * t + self._drift_phase
+        pos += self._drift_amp * np.sin(arg).sum(axis=1)
+        return pos
 
     def tremor(self, t: float) -> Tuple[Vector, Vector]:
         """Physiological tremor displacement (m) and velocity (m/s) at ``t``."""
         arg = 2.0 * math.pi * self._tremor_freq * t + self._tremor_phase
-        pos = self._tremor_amp * np.sin(arg).sum(axis=1)
         vel = self._tremor_amp * (2.0 * math.pi * self._tremor_freq * np.cos(arg)).sum(axis=1)
-        return pos, vel
+        return self._tremor_position(arg), vel
+
+    def _tremor_position(self, arg: Vector) -> Vector:
+        return self._tremor_amp * np.sin(arg).sum(axis=1)
 
     def true_state(self, t: float) -> Tuple[Vector, Vector]:
         """Handle position (m) and velocity (m/s): intended motion + tremor + offset, no noise."""
@@ -243,7 +256,9 @@ class OperatorHand:
 
     def sample(self, t: float) -> Vector:
         """Measured handle position (m) at ``t`` (s): true state + sensor noise (shape (3,))."""
-        return self.true_state(t)[0] + self.noise(t)
+        r, _, theta, _ = self._circle(t)         # the position terms of true_state only
+        tremor = self._tremor_position(2.0 * math.pi * self._tremor_freq * t + self._tremor_phase)
+        return self._intended_position(t, r, theta) + tremor + self._offset + self.noise(t)
 
     def sample_with_velocity(self, t: float) -> Tuple[Vector, Vector]:
         """Measured position (m) and true velocity (m/s) at ``t``."""

@@ -51,7 +51,8 @@ class HapticDevice(Node):
                                                  qos_profile_sensor_data)
         self.buttons = Joy(buttons=[int(v) for v in config.buttons])
         self.buttons.header.frame_id = self.frame_id
-        self.t0 = None
+        self.t0 = None              # node-clock time (ns) of the first sample
+        self._clock = self.get_clock()
         self.published = 0
         self.silent_ticks = 0
         self.msg = PoseStamped()
@@ -69,30 +70,30 @@ class HapticDevice(Node):
 
     def on_tick(self):
         """Sample the hand at the clock's now and publish it, stamped with that time."""
-        now = self.get_clock().now()
-        if now.nanoseconds == 0:
+        ns = self._clock.now().nanoseconds
+        if ns == 0:
             return                                        # simulated clock not started yet
         if self.t0 is None:
-            self.t0 = now
-        t = (now - self.t0).nanoseconds * 1e-9
+            self.t0 = ns
+        t = (ns - self.t0) * 1e-9
         if self.hand.silent(t):
             self.silent_ticks += 1
             return
-        x, y, z = self.hand.sample(t)
         msg = self.msg
-        msg.header.stamp = now.to_msg()
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x), float(y), \
-            float(z)
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)     # as Time.to_msg()
+        position = msg.pose.position
+        position.x, position.y, position.z = self.hand.sample(t).tolist()
         self.pub.publish(msg)
         if self.published % BUTTONS_EVERY == 0:
-            self.buttons.header.stamp = msg.header.stamp
+            self.buttons.header.stamp = stamp
             self.buttons_pub.publish(self.buttons)
         self.published += 1
 
     def on_diagnostics(self, status):
         """Report the sample count and the dropout state."""
-        now = self.get_clock().now()
-        t = (now - self.t0).nanoseconds * 1e-9 if self.t0 is not None else 0.0
+        now = self._clock.now().nanoseconds
+        t = (now - self.t0) * 1e-9 if self.t0 is not None else 0.0
         silent = self.t0 is not None and self.hand.silent(t)
         status.summary(WARN if silent else OK, 'scripted dropout' if silent else 'streaming')
         status.add('published', self.published)

@@ -1,8 +1,9 @@
 """
 Master side: fuse both hands with the Kalman filter and command the remote at 100 Hz.
 
-Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS) and fuses
-them with :class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp.
+Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS, read
+from the serialized bytes) and fuses them with
+:class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp.
 At ``rate`` Hz it publishes ``master/command_pose`` (PoseStamped, frame ``master``) and
 ``master/command_twist`` (TwistStamped, frame ``master``): the fused state at t_ref =
 min(now, t_last + prediction_horizon), t_last being the stamp of the newest fused sample, with
@@ -23,12 +24,14 @@ from ppts_teleop.core.clutch import Clutch
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA
+from ppts_teleop.nodes.cdr import pose_stamped
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Joy
 
 
@@ -43,9 +46,10 @@ class Master(Node):
         self.frame_id = config.frame_id
         self.pose_pub = self.create_publisher(PoseStamped, 'master/command_pose', 10)
         self.twist_pub = self.create_publisher(TwistStamped, 'master/command_twist', 10)
+        # raw: the stamp and position are read from the bytes (nodes/cdr.py), no message built
         self.subs = [self.create_subscription(PoseStamped, f'haptic/{side}/pose',
                                               functools.partial(self.on_sample, side),
-                                              qos_profile_sensor_data)
+                                              qos_profile_sensor_data, raw=True)
                      for side in SIDES]
         self.clutch = Clutch()                 # core/clutch.py: re-index without a jump
         self.clutch_button = config.clutch_button
@@ -81,12 +85,15 @@ class Master(Node):
         """Commands published so far."""
         return self.loop.commands
 
-    def on_sample(self, side, msg):
-        """Fuse one hand sample at its header stamp; bad samples are counted and survived."""
-        p = msg.pose.position
-        stamp = msg.header.stamp
-        t = (stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9    # as rclpy Time, in s
-        if not self.loop.on_sample(side, t, (p.x, p.y, p.z)):
+    def on_sample(self, side, data):
+        """Fuse one serialized hand sample at its header stamp; bad samples are counted."""
+        fields = pose_stamped(data)
+        if fields is None:                          # not plain CDR: build the message
+            msg = deserialize_message(data, PoseStamped)
+            p, stamp = msg.pose.position, msg.header.stamp
+            fields = ((stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9, (p.x, p.y, p.z))
+        t, position = fields                        # stamp as rclpy Time, in s
+        if not self.loop.on_sample(side, t, position):
             self.get_logger().warning(
                 f'{side} sample dropped (non-finite, out of order or too late): '
                 f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)

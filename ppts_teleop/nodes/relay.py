@@ -22,13 +22,13 @@ there too. QoS: reliable, depth ``qos_depth`` (``reliable: false`` for best effo
 from collections import deque
 import importlib
 import math
-import struct
 
 import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.relay import LINK_FIELDS, SCHEMA
 from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
+from ppts_teleop.nodes.cdr import header_stamp
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -38,23 +38,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from std_msgs.msg import Float64
-
-_STAMP_LE = struct.Struct('<iI')   # builtin_interfaces/Time (sec, nanosec) in CDR
-_STAMP_BE = struct.Struct('>iI')
-
-
-def header_stamp(data):
-    """
-    Return header.stamp (s) of a serialized message whose first field is a Header, or None.
-
-    CDR: 4 bytes of encapsulation (byte 1 odd: little endian), then the Header's stamp. None
-    for data too short to hold one.
-    """
-    if len(data) < 12:
-        return None
-    sec, nanosec = (_STAMP_LE if data[1] & 1 else _STAMP_BE).unpack_from(data, 4)
-    return (sec * 1_000_000_000 + nanosec) * 1e-9
-
 
 _NO_STAMP, _STAMP_FIRST, _STAMP_INSIDE = 0, 1, 2
 

@@ -1,9 +1,9 @@
 """The operator model and the fusion reproduce the references of their former implementation."""
+from fast_path_scenarios import DATA, fusion_outputs, operator_outputs
+
 import numpy as np
 
 import pytest
-
-from fast_path_scenarios import DATA, fusion_outputs, operator_outputs
 
 
 @pytest.mark.parametrize('name, outputs', [('operator', operator_outputs),
