@@ -12,10 +12,11 @@ the header. A string is a uint32 length (the terminating NUL included) and its b
 """
 import struct
 
-__all__ = ['header_stamp', 'pose_stamped']
+__all__ = ['header_stamp', 'joy_buttons', 'pose_stamped']
 
 _STAMP = {True: struct.Struct('<iI'), False: struct.Struct('>iI')}  # Time (sec, nanosec)
 _LENGTH = {True: struct.Struct('<I'), False: struct.Struct('>I')}
+_ENDIAN = {True: '<', False: '>'}
 _POINT = {True: struct.Struct('<3d'), False: struct.Struct('>3d')}
 
 
@@ -49,3 +50,27 @@ def pose_stamped(data):
         return None
     return ((sec * 1_000_000_000 + nanosec) * 1e-9,
             _POINT[little].unpack_from(data, 4 + offset))
+
+
+def joy_buttons(data):
+    """
+    Return the ``buttons`` (tuple of int) of a serialized sensor_msgs/Joy.
+
+    None when the encapsulation is not plain CDR, or the data is too short: the caller then
+    deserializes the message.
+    """
+    if len(data) < 16 or data[0] != 0 or data[1] > 1:
+        return None
+    little = data[1] == 1
+    length = _LENGTH[little]
+    offset = 4 + 12 + length.unpack_from(data, 12)[0]    # after header.frame_id
+    offset += -(offset - 4) % 4                           # axes: uint32 count, float32s
+    if len(data) < offset + 4:
+        return None
+    offset += 4 + 4 * length.unpack_from(data, offset)[0]
+    if len(data) < offset + 4:
+        return None
+    (count,) = length.unpack_from(data, offset)           # buttons: uint32 count, int32s
+    if len(data) < offset + 4 + 4 * count:
+        return None
+    return struct.unpack_from(f'{_ENDIAN[little]}{count}i', data, offset + 4)

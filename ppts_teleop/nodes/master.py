@@ -24,7 +24,7 @@ from ppts_teleop.core.clutch import Clutch
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA
-from ppts_teleop.nodes.cdr import pose_stamped
+from ppts_teleop.nodes.cdr import joy_buttons, pose_stamped
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -57,7 +57,7 @@ class Master(Node):
         self.button_subs = [] if self.clutch_button < 0 else [
             self.create_subscription(Joy, f'haptic/{side}/buttons',
                                      functools.partial(self.on_buttons, side),
-                                     qos_profile_sensor_data) for side in SIDES]
+                                     qos_profile_sensor_data, raw=True) for side in SIDES]
         self.active = ()
         self.commanding = False
         # Published messages are serialized at publish(): one object of each is reused.
@@ -98,10 +98,13 @@ class Master(Node):
                 f'{side} sample dropped (non-finite, out of order or too late): '
                 f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
 
-    def on_buttons(self, side, msg):
+    def on_buttons(self, side, data):
         """Press or release the clutch: held while either hand holds its clutch button."""
+        buttons = joy_buttons(data)                 # from the serialized Joy
+        if buttons is None:
+            buttons = deserialize_message(data, Joy).buttons
         b = self.clutch_button
-        self.clutched[side] = len(msg.buttons) > b and msg.buttons[b] == 1
+        self.clutched[side] = len(buttons) > b and buttons[b] == 1
         self.clutch.press(any(self.clutched.values()))
 
     def on_tick(self):

@@ -103,6 +103,7 @@ class Relay(Node):
         self.released = [0] * len(inputs)
         self.stamp_delays = deque(maxlen=2000)
         self._delay_msg = Float64()            # reused: publish() serializes at once
+        self._clock = self.get_clock()
         self.delay_pub = self.create_publisher(Float64, 'relay/achieved_delay', 100)
         self.release_timer = self.create_timer(IDLE_PERIOD, self.on_release)
         self.armed_at = None
@@ -156,7 +157,7 @@ class Relay(Node):
 
     # ----------------------------------------------------------------------------- data path
     def _now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self._clock.now().nanoseconds * 1e-9
 
     def on_message(self, i, data):
         """Queue one serialized message; arm the release timer if it is the next due."""

@@ -1,11 +1,13 @@
 """Fields read from serialized messages equal the deserialized message's."""
 from geometry_msgs.msg import PoseStamped, TwistStamped
 
-from ppts_teleop.nodes.cdr import header_stamp, pose_stamped
+from ppts_teleop.nodes.cdr import header_stamp, joy_buttons, pose_stamped
 
 import pytest
 
 from rclpy.serialization import serialize_message
+
+from sensor_msgs.msg import Joy
 
 
 def _pose(frame_id):
@@ -50,3 +52,16 @@ def test_header_stamp_of_other_stamped_types():
     msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 5
     assert header_stamp(serialize_message(msg)) == (12 * 1_000_000_000 + 5) * 1e-9
     assert header_stamp(b'\x00\x01\x00\x00') is None
+
+
+@pytest.mark.parametrize('frame_id, axes, buttons', [
+    ('', [], []), ('haptic_left', [], [1, 0]), ('h', [0.5, -1.0, 0.25], [0, 1, 1]),
+    ('haptic_right', [1.0], [-3, 7, 0, 1, 1]),
+])
+def test_joy_buttons(frame_id, axes, buttons):
+    msg = Joy(axes=axes, buttons=buttons)
+    msg.header.frame_id = frame_id
+    data = serialize_message(msg)
+    assert joy_buttons(data) == tuple(buttons)
+    assert joy_buttons(b'\x00\x07' + data[2:]) is None
+    assert joy_buttons(data[:-1] if buttons else data[:18]) is None
