@@ -3,7 +3,8 @@ Master side: fuse both hands with the Kalman filter and command the remote at 10
 
 Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS, read
 from the serialized bytes) and fuses them with
-:class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp.
+:class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp; the samples
+that arrived since the last tick are fused at the tick, in arrival order, before the command.
 At ``rate`` Hz it publishes ``master/command_pose`` (PoseStamped, frame ``master``) and
 ``master/command_twist`` (TwistStamped, frame ``master``): the fused state at t_ref =
 min(now, t_last + prediction_horizon), t_last being the stamp of the newest fused sample, with
@@ -34,6 +35,8 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Joy
 
+MAX_PENDING = 64  # hand samples queued for the next tick at most (0.16 s of two 200 Hz hands)
+
 
 class Master(Node):
     """Two-hand Kalman fusion and the 100 Hz command stream: ROS wiring of :class:`MasterLoop`."""
@@ -60,6 +63,10 @@ class Master(Node):
                                      qos_profile_sensor_data, raw=True) for side in SIDES]
         self.active = ()
         self.commanding = False
+        # Samples are fused at the next tick, all in a row and in arrival order: the same
+        # fusion calls before each command as when fused on arrival, at a fraction of the CPU
+        # (one sample per wake-up runs the filter on cold caches).
+        self._pending = []
         # Published messages are serialized at publish(): one object of each is reused.
         self._pose = PoseStamped()
         self._pose.header.frame_id = self.frame_id
@@ -86,17 +93,25 @@ class Master(Node):
         return self.loop.commands
 
     def on_sample(self, side, data):
-        """Fuse one serialized hand sample at its header stamp; bad samples are counted."""
+        """Queue one serialized hand sample (header stamp s, position m) for the next tick."""
         fields = pose_stamped(data)
         if fields is None:                          # not plain CDR: build the message
             msg = deserialize_message(data, PoseStamped)
             p, stamp = msg.pose.position, msg.header.stamp
             fields = ((stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9, (p.x, p.y, p.z))
-        t, position = fields                        # stamp as rclpy Time, in s
-        if not self.loop.on_sample(side, t, position):
-            self.get_logger().warning(
-                f'{side} sample dropped (non-finite, out of order or too late): '
-                f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
+        self._pending.append((side, *fields))       # stamp as rclpy Time, in s
+        if len(self._pending) >= MAX_PENDING:       # no tick for a while (a paused clock)
+            self._fuse_pending()
+
+    def _fuse_pending(self):
+        """Fuse the queued samples in arrival order; bad samples are counted and survived."""
+        pending, on_sample = self._pending, self.loop.on_sample
+        for side, t, position in pending:
+            if not on_sample(side, t, position):
+                self.get_logger().warning(
+                    f'{side} sample dropped (non-finite, out of order or too late): '
+                    f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
+        pending.clear()
 
     def on_buttons(self, side, data):
         """Press or release the clutch: held while either hand holds its clutch button."""
@@ -109,6 +124,7 @@ class Master(Node):
 
     def on_tick(self):
         """Publish the fused command, or stop commanding when both hands are silent."""
+        self._fuse_pending()
         command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
         if self.loop.active != self.active:
             self._report_hands(self.loop.active)
@@ -172,4 +188,4 @@ def main(args=None):
     exit_with(run_node(Master, args))
 
 
-__all__ = ['Master', 'SCHEMA', 'main']
+__all__ = ['MAX_PENDING', 'Master', 'SCHEMA', 'main']
