@@ -3,7 +3,8 @@ Seeded scenarios of the operator model and the two-hand fusion, for the referenc
 
 ``test/data/*_reference.npz`` hold these scenarios' outputs as computed by the
 implementation before its per-sample costs were cut (docs/performance.md, phase 3); the tests
-check that the current code reproduces them (to 1e-12, in practice to the bit).
+check that the current code reproduces them to 1e-12 (to the bit on the machine that made
+them). Regenerate them only for a deliberate change of the model (run this file).
 """
 from pathlib import Path
 

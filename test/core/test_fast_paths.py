@@ -14,6 +14,6 @@ def test_outputs_equal_the_reference(name, outputs):
     assert sorted(got) == sorted(expected.files)
     for key in expected.files:
         assert got[key].shape == expected[key].shape, key
+        # to the bit on the machine that made them (the same operations in the same order);
+        # 1e-12 leaves room for another libm's last bit
         np.testing.assert_allclose(got[key], expected[key], rtol=0.0, atol=1e-12, err_msg=key)
-        # in practice to the bit: the same operations in the same order
-        assert np.array_equal(got[key], expected[key], equal_nan=True), key
