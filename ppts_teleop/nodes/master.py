@@ -4,7 +4,8 @@ Master side: fuse both hands with the Kalman filter and command the remote at 10
 Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS, read
 from the serialized bytes) and fuses them with
 :class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp; the samples
-that arrived since the last tick are fused at the tick, in arrival order, before the command.
+received since the last tick are taken and fused at the tick, in the order received, before the
+command (no callback per message).
 At ``rate`` Hz it publishes ``master/command_pose`` (PoseStamped, frame ``master``) and
 ``master/command_twist`` (TwistStamped, frame ``master``): the fused state at t_ref =
 min(now, t_last + prediction_horizon), t_last being the stamp of the newest fused sample, with
@@ -29,13 +30,15 @@ from ppts_teleop.nodes.cdr import joy_buttons, pose_stamped
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.taken import never_called, served, take_all, Taken
 
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Joy
 
-MAX_PENDING = 64  # hand samples queued for the next tick at most (0.16 s of two 200 Hz hands)
+INPUT_DEPTH = 50
+"""Hand samples (and button messages) a reader holds between two ticks: 0.25 s at 200 Hz."""
 
 
 class Master(Node):
@@ -49,24 +52,28 @@ class Master(Node):
         self.frame_id = config.frame_id
         self.pose_pub = self.create_publisher(PoseStamped, 'master/command_pose', 10)
         self.twist_pub = self.create_publisher(TwistStamped, 'master/command_twist', 10)
-        # raw: the stamp and position are read from the bytes (nodes/cdr.py), no message built
-        self.subs = [self.create_subscription(PoseStamped, f'haptic/{side}/pose',
-                                              functools.partial(self.on_sample, side),
-                                              qos_profile_sensor_data, raw=True)
+        # The hands' samples and buttons are taken at each tick, in the order they were received
+        # (nodes/taken.py): the same fusion calls before each command as when each message had
+        # its own callback, without a wake-up per message. Raw: the stamp and position are read
+        # from the bytes (nodes/cdr.py). The sensor-data QoS, deeper (depth is not matched).
+        self._taken = Taken()
+        sensor = qos_profile_sensor_data
+        qos = QoSProfile(history=sensor.history, depth=INPUT_DEPTH,
+                         reliability=sensor.reliability, durability=sensor.durability)
+        self.subs = [self.create_subscription(PoseStamped, f'haptic/{side}/pose', never_called,
+                                              qos, raw=True, callback_group=self._taken)
                      for side in SIDES]
         self.clutch = Clutch()                 # core/clutch.py: re-index without a jump
         self.clutch_button = config.clutch_button
         self.clutched = dict.fromkeys(SIDES, False)
         self.button_subs = [] if self.clutch_button < 0 else [
-            self.create_subscription(Joy, f'haptic/{side}/buttons',
-                                     functools.partial(self.on_buttons, side),
-                                     qos_profile_sensor_data, raw=True) for side in SIDES]
+            self.create_subscription(Joy, f'haptic/{side}/buttons', never_called, qos,
+                                     raw=True, callback_group=self._taken) for side in SIDES]
+        self._inputs = [(sub, side, self.on_sample) for sub, side in zip(self.subs, SIDES)]
+        self._inputs += [(sub, side, self.on_buttons)
+                         for sub, side in zip(self.button_subs, SIDES)]
         self.active = ()
         self.commanding = False
-        # Samples are fused at the next tick, all in a row and in arrival order: the same
-        # fusion calls before each command as when fused on arrival, at a fraction of the CPU
-        # (one sample per wake-up runs the filter on cold caches).
-        self._pending = []
         # Published messages are serialized at publish(): one object of each is reused.
         self._pose = PoseStamped()
         self._pose.header.frame_id = self.frame_id
@@ -93,25 +100,32 @@ class Master(Node):
         return self.loop.commands
 
     def on_sample(self, side, data):
-        """Queue one serialized hand sample (header stamp s, position m) for the next tick."""
+        """Fuse one serialized hand sample at its header stamp; bad samples are counted."""
         fields = pose_stamped(data)
         if fields is None:                          # not plain CDR: build the message
             msg = deserialize_message(data, PoseStamped)
             p, stamp = msg.pose.position, msg.header.stamp
             fields = ((stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9, (p.x, p.y, p.z))
-        self._pending.append((side, *fields))       # stamp as rclpy Time, in s
-        if len(self._pending) >= MAX_PENDING:       # no tick for a while (a paused clock)
-            self._fuse_pending()
+        t, position = fields                        # stamp as rclpy Time, in s
+        if not self.loop.on_sample(side, t, position):
+            self.get_logger().warning(
+                f'{side} sample dropped (non-finite, out of order or too late): '
+                f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
 
-    def _fuse_pending(self):
-        """Fuse the queued samples in arrival order; bad samples are counted and survived."""
-        pending, on_sample = self._pending, self.loop.on_sample
-        for side, t, position in pending:
-            if not on_sample(side, t, position):
-                self.get_logger().warning(
-                    f'{side} sample dropped (non-finite, out of order or too late): '
-                    f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
-        pending.clear()
+    @property
+    def subscriptions(self):
+        """Subscriptions an executor serves: not the hands' (taken at each tick)."""
+        return served(super().subscriptions, getattr(self, '_taken', None))
+
+    def take_inputs(self):
+        """Handle every pending hand sample and button message, in the order received."""
+        batch = [(info['received_timestamp'], k, data)
+                 for k, (sub, _, _) in enumerate(self._inputs) for data, info in take_all(sub)]
+        batch.sort(key=lambda item: item[:2])
+        inputs = self._inputs
+        for _, k, data in batch:
+            _, side, handle = inputs[k]
+            handle(side, data)
 
     def on_buttons(self, side, data):
         """Press or release the clutch: held while either hand holds its clutch button."""
@@ -124,7 +138,7 @@ class Master(Node):
 
     def on_tick(self):
         """Publish the fused command, or stop commanding when both hands are silent."""
-        self._fuse_pending()
+        self.take_inputs()
         command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
         if self.loop.active != self.active:
             self._report_hands(self.loop.active)
@@ -188,4 +202,4 @@ def main(args=None):
     exit_with(run_node(Master, args))
 
 
-__all__ = ['MAX_PENDING', 'Master', 'SCHEMA', 'main']
+__all__ = ['INPUT_DEPTH', 'Master', 'SCHEMA', 'main']

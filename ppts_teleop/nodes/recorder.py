@@ -50,8 +50,8 @@ from ppts_teleop.nodes.bag_keys import Keyboard
 from ppts_teleop.nodes.bag_player import message_class
 from ppts_teleop.nodes.bag_qos import load_qos_overrides
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.taken import never_called, served, take_all, Taken
 
-from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -185,21 +185,6 @@ def _hidden(topic):
     return any(part.startswith('_') for part in topic.split('/'))
 
 
-class _Taken(CallbackGroup):
-    """Callback group the executor never runs: the take loop drains these subscriptions."""
-
-    def can_execute(self, entity):
-        """Never: messages are taken in batches by :class:`_TakeLoop`."""
-        return False
-
-    def beginning_execution(self, entity):
-        """Never (see :meth:`can_execute`)."""
-        return False
-
-    def ending_execution(self, entity):
-        """Nothing to release."""
-
-
 class _TakeLoop:
     """The one thread that takes pending messages of every subscription and writes the bag."""
 
@@ -263,16 +248,8 @@ class _TakeLoop:
             self._report(exc)
 
     def _take(self):
-        batch = []
-        for topic, sub in self._subs:
-            handle, msg_type = sub.handle, sub.msg_type
-            with handle:
-                take = handle.take_message
-                got = take(msg_type, True)
-                while got is not None:
-                    batch.append((got[1]['received_timestamp'], topic, got[0]))
-                    got = take(msg_type, True)
-        return batch
+        return [(info['received_timestamp'], topic, data)
+                for topic, sub in self._subs for data, info in take_all(sub)]
 
     def _write(self, batch):
         if not batch:
@@ -310,7 +287,7 @@ class Recorder(Node):
         sim_time = self.get_parameter('use_sim_time').value
         self._loop = _TakeLoop(writer, self.get_clock(), sim_time)
         self._loop.paused = options.start_paused
-        self._group = _Taken()
+        self._group = Taken()
         self._closed = False
         self.subscribed = {}
         self._refused = set()
@@ -330,8 +307,7 @@ class Recorder(Node):
     @property
     def subscriptions(self):
         """Subscriptions an executor serves: not the recording ones (the take loop's)."""
-        group = getattr(self, '_group', None)
-        return [sub for sub in super().subscriptions if sub.callback_group is not group]
+        return served(super().subscriptions, getattr(self, '_group', None))
 
     def toggle_paused(self):
         """Pause or resume recording (space key)."""
@@ -389,7 +365,7 @@ class Recorder(Node):
             self._refuse(topic, f'no definition (.msg) of {msgtype} found')
             return
         qos = self.options.qos_overrides.get(topic) or subscription_qos(profiles)
-        sub = self.create_subscription(cls, topic, _taken_by_the_loop, qos, raw=True,
+        sub = self.create_subscription(cls, topic, never_called, qos, raw=True,
                                        callback_group=self._group)
         self.subscribed[topic] = sub
         self._loop.add(topic, msgtype, [offered_qos(p) for p in profiles], sub)
@@ -415,10 +391,6 @@ class Recorder(Node):
         """Close the bag first, then the node."""
         self.close_bag()
         super().destroy_node()
-
-
-def _taken_by_the_loop(data):
-    """Do nothing: no executor sees the recording subscriptions (the take loop drains them)."""
 
 
 def main(args=None):
