@@ -5,7 +5,8 @@ Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-d
 :data:`INPUT_DEPTH`, read from the serialized bytes) and fuses them with
 :class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp: the samples
 received since the last tick are taken and fused at the tick, in the order received, before the
-command (no callback per message). At ``rate`` Hz it publishes ``master/command_pose`` (PoseStamped, frame ``master``) and
+command (no callback per message).
+At ``rate`` Hz it publishes ``master/command_pose`` (PoseStamped, frame ``master``) and
 ``master/command_twist`` (TwistStamped, frame ``master``): the fused state at t_ref =
 min(now, t_last + prediction_horizon), t_last being the stamp of the newest fused sample, with
 ``header.stamp`` = t_ref (so downstream can measure device-to-actuator latency).
