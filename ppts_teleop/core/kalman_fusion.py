@@ -47,6 +47,7 @@ from typing import Any, Deque, Dict, Optional, Tuple
 
 from filterpy.kalman import KalmanFilter
 import numpy as np
+from numpy.linalg import _umath_linalg
 import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
@@ -67,6 +68,20 @@ _COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order
 Vector = npt.NDArray[np.float64]
 # (t before, x, P) of the filter before a sample was fused
 _Snapshot = Tuple[float, Vector, Vector]
+
+
+def _inv(S: Vector) -> Vector:
+    """
+    S^-1 as ``np.linalg.inv`` computes it (the same LAPACK gufunc, to the bit).
+
+    Without its per-call type checks and error-state context, half the cost of a filterpy update
+    here. S = H P H' + R with R = r^2 I > 0 is never singular; a non-finite result is recomputed
+    by ``np.linalg.inv``, which raises LinAlgError as before.
+    """
+    SI: Vector = _umath_linalg.inv(S, signature='d->d')
+    if not math.isfinite(SI.sum()):
+        SI = np.linalg.inv(S).astype(np.float64, copy=False)
+    return SI
 
 
 def _vec3(name: str, value: Any) -> Tuple[float, ...]:
@@ -135,7 +150,11 @@ class HandFusion:
         self.restarts = 0
         self._relative = np.zeros(3)
         self._kf = KalmanFilter(dim_x=6, dim_z=3)
-        self._kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])      # H = [I, 0]
+        self._kf.inv = _inv                                         # documented: replaceable
+        self._kf.H = self._H = np.hstack([np.eye(3), np.zeros((3, 3))])      # H = [I, 0]
+        # F and Q of the filter, rewritten in place for each step dt (filterpy's predict()
+        # reads them and keeps neither)
+        self._kf.F, self._kf.Q = _I6.copy(), np.zeros((6, 6))
         self.reset()
 
     def reset(self) -> None:
@@ -147,18 +166,18 @@ class HandFusion:
 
     # ----------------------------------------------------------------------------- model
     @staticmethod
-    def _F(dt: float) -> Vector:
-        F = _I6.copy()
+    def _F(dt: float, F: Optional[Vector] = None) -> Vector:
+        F = _I6.copy() if F is None else F
         F[0, 3] = F[1, 4] = F[2, 5] = dt                             # p' = p + dt v
         return F
 
-    def _Q(self, dt: float) -> Vector:
+    def _Q(self, dt: float, Q: Optional[Vector] = None) -> Vector:
         # Q = q [[dt^3/3 I, dt^2/2 I], [dt^2/2 I, dt I]]: filterpy's
         # Q_continuous_white_noise(dim=2, dt, q, block_size=3, order_by_dim=False), written out
         # because it is built for every sample (a test checks they agree).
         q = self.config.accel_psd
         a, b, c = q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt
-        Q = np.zeros((6, 6))
+        Q = np.zeros((6, 6)) if Q is None else Q
         Q.flat[_Q_INDEX] = (a, a, a, b, b, b, b, b, b, c, c, c)
         return Q
 
@@ -183,12 +202,13 @@ class HandFusion:
         if side not in SIDES:
             raise DomainError(f'side must be one of {SIDES}, got {side!r}')
         counts = self.counters[side]
-        z = np.asarray(position, dtype=float).reshape(-1)
-        if z.shape != (3,) or not all(map(math.isfinite, z.tolist())) or not math.isfinite(
+        values = position if type(position) is tuple else np.asarray(
+            position, dtype=float).reshape(-1).tolist()            # the node's (x, y, z): as is
+        if len(values) != 3 or not all(map(math.isfinite, values)) or not math.isfinite(
                 stamp_s):
             counts['dropped_nonfinite'] += 1
             return False
-        if float(np.abs(z).max()) > self.config.max_position:
+        if max(map(abs, values)) > self.config.max_position:
             counts['dropped_out_of_range'] += 1
             return False
         stamp = float(stamp_s)
@@ -196,7 +216,7 @@ class HandFusion:
         if last is not None and stamp <= last:
             counts['dropped_out_of_order'] += 1
             return False
-        z = z - self._offset[side]
+        z = np.array(values, dtype=float) - self._offset[side]
         if self._t is None or stamp - self._t > self.config.hand_timeout:
             if self._t is not None:
                 self.restarts += 1
@@ -228,12 +248,15 @@ class HandFusion:
         snapshot = (self._t, kf.x.copy(), kf.P.copy())
         dt = stamp - self._t
         if dt > 0.0:
-            kf.predict(F=self._F(dt), Q=self._Q(dt))                 # x = F x; P = F P F' + Q
+            self._F(dt, kf.F)
+            self._Q(dt, kf.Q)
+            kf.predict()                                             # x = F x; P = F P F' + Q
         self._t = stamp
         if learn:
             self._learn_offset(side, stamp, z)
         zc = self._corrected(side, z)
-        kf.update(zc.reshape(3, 1), R=self._R[side])                             # y = z - H x;
+        kf.R = self._R[side]
+        kf.update(zc.reshape(3, 1), H=self._H)   # z a column already; y = z - H x;
         # S = H P H' + R; K = P H' S^-1; x = x + K y; P = (I - K H) P
         self._commit(side, stamp, z, replay=not learn, history_entry=snapshot)
 

@@ -1,8 +1,11 @@
 """
 Master side: fuse both hands with the Kalman filter and command the remote at 100 Hz.
 
-Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS) and fuses
-them with :class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp.
+Subscribes ``haptic/left/pose`` and ``haptic/right/pose`` (PoseStamped, sensor-data QoS with
+:data:`INPUT_DEPTH`, read from the serialized bytes) and fuses them with
+:class:`ppts_teleop.core.kalman_fusion.HandFusion`, each sample at its header stamp: the samples
+received since the last tick are taken and fused at the tick, in the order received, before the
+command (no callback per message).
 At ``rate`` Hz it publishes ``master/command_pose`` (PoseStamped, frame ``master``) and
 ``master/command_twist`` (TwistStamped, frame ``master``): the fused state at t_ref =
 min(now, t_last + prediction_horizon), t_last being the stamp of the newest fused sample, with
@@ -23,13 +26,19 @@ from ppts_teleop.core.clutch import Clutch
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA
+from ppts_teleop.nodes.cdr import joy_buttons, pose_stamped
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.taken import never_called, served, take_all, Taken
 
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Joy
+
+INPUT_DEPTH = 50
+"""Hand samples (and button messages) a reader holds between two ticks: 0.25 s at 200 Hz."""
 
 
 class Master(Node):
@@ -43,17 +52,26 @@ class Master(Node):
         self.frame_id = config.frame_id
         self.pose_pub = self.create_publisher(PoseStamped, 'master/command_pose', 10)
         self.twist_pub = self.create_publisher(TwistStamped, 'master/command_twist', 10)
-        self.subs = [self.create_subscription(PoseStamped, f'haptic/{side}/pose',
-                                              functools.partial(self.on_sample, side),
-                                              qos_profile_sensor_data)
+        # The hands' samples and buttons are taken at each tick, in the order they were received
+        # (nodes/taken.py): the same fusion calls before each command as when each message had
+        # its own callback, without a wake-up per message. Raw: the stamp and position are read
+        # from the bytes (nodes/cdr.py). The sensor-data QoS, deeper (depth is not matched).
+        self._taken = Taken()
+        sensor = qos_profile_sensor_data
+        qos = QoSProfile(history=sensor.history, depth=INPUT_DEPTH,
+                         reliability=sensor.reliability, durability=sensor.durability)
+        self.subs = [self.create_subscription(PoseStamped, f'haptic/{side}/pose', never_called,
+                                              qos, raw=True, callback_group=self._taken)
                      for side in SIDES]
         self.clutch = Clutch()                 # core/clutch.py: re-index without a jump
         self.clutch_button = config.clutch_button
         self.clutched = dict.fromkeys(SIDES, False)
         self.button_subs = [] if self.clutch_button < 0 else [
-            self.create_subscription(Joy, f'haptic/{side}/buttons',
-                                     functools.partial(self.on_buttons, side),
-                                     qos_profile_sensor_data) for side in SIDES]
+            self.create_subscription(Joy, f'haptic/{side}/buttons', never_called, qos,
+                                     raw=True, callback_group=self._taken) for side in SIDES]
+        self._inputs = [(sub, side, self.on_sample) for sub, side in zip(self.subs, SIDES)]
+        self._inputs += [(sub, side, self.on_buttons)
+                         for sub, side in zip(self.button_subs, SIDES)]
         self.active = ()
         self.commanding = False
         # Published messages are serialized at publish(): one object of each is reused.
@@ -81,24 +99,46 @@ class Master(Node):
         """Commands published so far."""
         return self.loop.commands
 
-    def on_sample(self, side, msg):
-        """Fuse one hand sample at its header stamp; bad samples are counted and survived."""
-        p = msg.pose.position
-        stamp = msg.header.stamp
-        t = (stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9    # as rclpy Time, in s
-        if not self.loop.on_sample(side, t, (p.x, p.y, p.z)):
+    def on_sample(self, side, data):
+        """Fuse one serialized hand sample at its header stamp; bad samples are counted."""
+        fields = pose_stamped(data)
+        if fields is None:                          # not plain CDR: build the message
+            msg = deserialize_message(data, PoseStamped)
+            p, stamp = msg.pose.position, msg.header.stamp
+            fields = ((stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9, (p.x, p.y, p.z))
+        t, position = fields                        # stamp as rclpy Time, in s
+        if not self.loop.on_sample(side, t, position):
             self.get_logger().warning(
                 f'{side} sample dropped (non-finite, out of order or too late): '
                 f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
 
-    def on_buttons(self, side, msg):
+    @property
+    def subscriptions(self):
+        """Subscriptions an executor serves: not the hands' (taken at each tick)."""
+        return served(super().subscriptions, getattr(self, '_taken', None))
+
+    def take_inputs(self):
+        """Handle every pending hand sample and button message, in the order received."""
+        batch = [(info['received_timestamp'], k, data)
+                 for k, (sub, _, _) in enumerate(self._inputs) for data, info in take_all(sub)]
+        batch.sort(key=lambda item: item[:2])
+        inputs = self._inputs
+        for _, k, data in batch:
+            _, side, handle = inputs[k]
+            handle(side, data)
+
+    def on_buttons(self, side, data):
         """Press or release the clutch: held while either hand holds its clutch button."""
+        buttons = joy_buttons(data)                 # from the serialized Joy
+        if buttons is None:
+            buttons = deserialize_message(data, Joy).buttons
         b = self.clutch_button
-        self.clutched[side] = len(msg.buttons) > b and msg.buttons[b] == 1
+        self.clutched[side] = len(buttons) > b and buttons[b] == 1
         self.clutch.press(any(self.clutched.values()))
 
     def on_tick(self):
         """Publish the fused command, or stop commanding when both hands are silent."""
+        self.take_inputs()
         command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
         if self.loop.active != self.active:
             self._report_hands(self.loop.active)
@@ -162,4 +202,4 @@ def main(args=None):
     exit_with(run_node(Master, args))
 
 
-__all__ = ['Master', 'SCHEMA', 'main']
+__all__ = ['INPUT_DEPTH', 'Master', 'SCHEMA', 'main']
