@@ -47,7 +47,6 @@ from typing import Any, Deque, Dict, Optional, Tuple
 
 from filterpy.kalman import KalmanFilter
 import numpy as np
-from numpy.linalg import _umath_linalg
 import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
@@ -68,20 +67,6 @@ _COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order
 Vector = npt.NDArray[np.float64]
 # (t before, x, P) of the filter before a sample was fused
 _Snapshot = Tuple[float, Vector, Vector]
-
-
-def _inv(S: Vector) -> Vector:
-    """
-    S^-1 as ``np.linalg.inv`` computes it (the same LAPACK gufunc, to the bit).
-
-    Without its per-call type checks and error-state context, half the cost of a filterpy update
-    here. S = H P H' + R with R = r^2 I > 0 is never singular; a non-finite result is recomputed
-    by ``np.linalg.inv``, which raises LinAlgError as before.
-    """
-    SI: Vector = _umath_linalg.inv(S, signature='d->d')
-    if not math.isfinite(SI.sum()):
-        SI = np.linalg.inv(S).astype(np.float64, copy=False)
-    return SI
 
 
 def _vec3(name: str, value: Any) -> Tuple[float, ...]:
@@ -150,7 +135,6 @@ class HandFusion:
         self.restarts = 0
         self._relative = np.zeros(3)
         self._kf = KalmanFilter(dim_x=6, dim_z=3)
-        self._kf.inv = _inv                                         # documented: replaceable
         self._kf.H = self._H = np.hstack([np.eye(3), np.zeros((3, 3))])      # H = [I, 0]
         # F and Q of the filter, rewritten in place for each step dt (filterpy's predict()
         # reads them and keeps neither)

@@ -190,15 +190,3 @@ def test_process_noise_is_filterpys_white_acceleration_model():
         F = fusion._F(dt)
         assert np.allclose(F @ np.r_[1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
                            np.r_[1.0 + 0.1 * dt, 2.0 + 0.2 * dt, 3.0 + 0.3 * dt, 0.1, 0.2, 0.3])
-
-
-def test_inverse_of_the_filter_is_numpys_to_the_bit_and_refuses_a_singular_s():
-    from ppts_teleop.core.kalman_fusion import _inv
-
-    rng = np.random.default_rng(3)
-    for _ in range(200):
-        a = rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-6, 0)
-        S = a @ a.T + 1e-7 * np.eye(3)
-        assert np.array_equal(_inv(S), np.linalg.inv(S))
-    with np.errstate(invalid='ignore'), pytest.raises(np.linalg.LinAlgError):
-        _inv(np.zeros((3, 3)))
