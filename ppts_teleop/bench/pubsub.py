@@ -28,6 +28,7 @@ CONFIGS = [
     ('UDPv4 only', {'transports': 'UDPv4'}),
     ('publish CDR bytes', {'raw_pub': True}),
     ('raw subscription + codec', {'raw_sub': True}),
+    ('bytes + raw subscription', {'raw_pub': True, 'raw_sub': True}),
     ('period on own 1 kHz timer', {'period': 'timer'}),
     ('period on arrival', {'period': 'arrival'}),
 ]

@@ -13,6 +13,10 @@ annulus) -> reference generator sample. Per control period (timer at ``control_r
 clock): watchdog -> reference (x1d, dx1d, ddx1d) -> PracticalController -> EventTrigger.
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which both
 a command and fresh feedback are present; it is not restarted by stale data.
+
+On the wire (docs/performance.md): joint_states is read from a raw subscription by the CDR codec
+(nodes/wire.py), effort commands and trigger events go out as serialized images
+(:mod:`ppts_teleop.core.cdr`); the types and QoS are the standard ones.
 """
 from collections import deque
 import json
@@ -20,6 +24,7 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 
+from ppts_teleop.core.cdr import encode_float64_array, JointStateCodec
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.params.remote import SCHEMA
@@ -29,6 +34,7 @@ from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.wire import joint_state_image
 
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -84,10 +90,10 @@ class Remote(Node):
         self.tick_periods = deque(maxlen=20000)  # wall time between timer ticks (s)
         self._clock = self.get_clock()
         self._zero = [0.0, 0.0]
+        # The 1 kHz loop's messages travel as CDR images (effort, events, joint_states).
+        self._event_dims = [(EVENT_FIELDS, 5, 5)]
+        self._codec = JointStateCodec(JOINT_NAMES)
         # Published messages are reused: publish() serializes them at once.
-        self._effort = Float64MultiArray()
-        self._event = Float64MultiArray()
-        self._event.layout.dim = [MultiArrayDimension(label=EVENT_FIELDS, size=5, stride=5)]
         n_state = len(STATE_FIELDS.split(','))
         self._controller_state = Float64MultiArray()
         self._controller_state.layout.dim = [MultiArrayDimension(label=STATE_FIELDS,
@@ -99,7 +105,7 @@ class Remote(Node):
         self.poses_received = 0      # input counts, read by the diagnostics' rate checks
         self.states_received = 0
         self.state_sub = None if hardware is not None else self.create_subscription(
-            JointState, 'joint_states', self.on_joint_state, newest)
+            JointState, 'joint_states', self.on_joint_state, newest, raw=True)
         self.enable_sub = self._enable_subscription(p.enable_topic, p.enable_button)
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
@@ -168,10 +174,11 @@ class Remote(Node):
                 self._now(), len(msg.buttons) > button and msg.buttons[button] == 1),
             qos_profile_sensor_data)
 
-    def on_joint_state(self, msg):
+    def on_joint_state(self, data):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
         self.states_received += 1
         now = self._now()
+        msg = joint_state_image(data, self._codec)   # raw subscription: the serialized state
         try:
             names = msg.name
             if len(msg.position) != len(names or JOINT_NAMES) or \
@@ -188,7 +195,8 @@ class Remote(Node):
         except (ValueError, IndexError):
             x1 = x2 = [math.nan]
             effort = None
-        if not self.loop.on_feedback(now, self._seconds(msg.header.stamp), x1, x2, effort):
+        stamp = msg.sec + 1e-9 * msg.nanosec - self.epoch
+        if not self.loop.on_feedback(now, stamp, x1, x2, effort):
             self.get_logger().warn('rejected joint state (names or values)',
                                    throttle_duration_sec=1.0)
 
@@ -251,15 +259,12 @@ class Remote(Node):
         return tick
 
     def _publish_effort(self, u):
-        msg = self._effort
-        msg.data = u
-        self.effort_pub.publish(msg)
+        self.effort_pub.publish(encode_float64_array(u))
 
     def _publish_event(self, t, fired):
         inter = self.loop.inter_event(t, fired)
-        msg = self._event
-        msg.data = [t, float(fired[0]), float(fired[1]), *inter]
-        self.event_pub.publish(msg)
+        self.event_pub.publish(encode_float64_array(
+            [t, float(fired[0]), float(fired[1]), *inter], self._event_dims))
 
     def _publish_state(self, tick):
         ref, step, u, fired = tick.ref, tick.step, tick.u, tick.fired
