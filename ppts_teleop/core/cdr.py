@@ -1,14 +1,14 @@
 """
-CDR images of the two 1 kHz messages, packed and unpacked with ``struct`` (no rclpy here).
+CDR images of sensor_msgs/JointState, packed and unpacked with ``struct`` (no rclpy here).
 
-The separate layout's loop sends ``sensor_msgs/JointState`` (joint_states) and
-``std_msgs/Float64MultiArray`` (effort_controller/commands) at up to 1 kHz. Building an rclpy
-message and letting rclpy convert it costs more than the message is worth; a node can publish the
-serialized image instead (``Publisher.publish(bytes)``) and read a raw subscription
-(``create_subscription(..., raw=True)``) with these functions. The image is plain CDR (XCDR1,
-little endian), as Fast DDS and rclpy's ``serialize_message`` write it: a 4-byte encapsulation
-header, then each field aligned to its size, counted from the end of the header. Receivers get a
-standard message; the padding bytes are zero here (rclpy leaves them undefined).
+The separate layout's feedback, ``joint_states``, arrives at 1 kHz. Letting rclpy convert each
+into a message object costs more than reading the serialized image: the remote takes a raw
+subscription (``create_subscription(..., raw=True)``) and reads it with
+:meth:`JointStateCodec.unpack`; :meth:`JointStateCodec.pack` builds the image that
+``Publisher.publish(bytes)`` sends. The image is plain CDR (XCDR1, little endian), as Fast DDS
+and rclpy's ``serialize_message`` write it: a 4-byte encapsulation header, then each field
+aligned to its size, counted from the end of the header. Receivers get a standard message; the
+padding bytes are zero here (rclpy leaves them undefined).
 
 Decoding anything that is not such an image (truncated, big endian, an absurd length) raises
 :class:`CdrError`: the caller falls back to rclpy's own ``deserialize_message`` and its checks.
@@ -17,13 +17,12 @@ import struct
 from typing import NamedTuple, Sequence
 
 __all__ = ['CdrError', 'ENCAPSULATION', 'JointStateCodec', 'JointStateImage',
-           'decode_float64_array', 'decode_joint_state', 'encode_float64_array']
+           'decode_joint_state']
 
 ENCAPSULATION = b'\x00\x01\x00\x00'  # CDR_LE, no options
 _HEAD = len(ENCAPSULATION)
 _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')      # builtin_interfaces/Time: sec, nanosec
-_DIM = struct.Struct('<II')        # MultiArrayDimension: size, stride (after its label)
 
 
 class CdrError(ValueError):
@@ -133,21 +132,6 @@ class JointStateCodec:
                                values[5:5 + n], values[6 + n:6 + 2 * n], values[7 + 2 * n:])
 
 
-def encode_float64_array(data: Sequence[float], dims: Sequence[tuple] = (),
-                         data_offset: int = 0) -> bytes:
-    """Image of a std_msgs/Float64MultiArray: ``dims`` of (label, size, stride), ``data``."""
-    image = bytearray(ENCAPSULATION) + _U32.pack(len(dims))
-    for label, size, stride in dims:
-        image += b'\x00' * _pad(len(image), 4) + _string(label)
-        image += b'\x00' * _pad(len(image), 4) + _DIM.pack(size, stride)
-    fmt, _ = _doubles_format(len(image) + 4 + _pad(len(image), 4), (len(data),))
-    image += b'\x00' * _pad(len(image), 4) + _U32.pack(data_offset)
-    try:
-        return bytes(image) + struct.pack('<' + fmt, len(data), *data)
-    except struct.error as exc:
-        raise CdrError(f'cannot pack float64 array: {exc}') from None
-
-
 class _Reader:
     """Cursor over one CDR image; every read checks the bounds (CdrError)."""
 
@@ -203,14 +187,3 @@ def decode_joint_state(data: bytes) -> JointStateImage:
     names = tuple(reader.string() for _ in range(reader.count(4)))
     position, velocity, effort = reader.doubles(), reader.doubles(), reader.doubles()
     return JointStateImage(sec, nanosec, frame_id, names, position, velocity, effort)
-
-
-def decode_float64_array(data: bytes) -> tuple:
-    """``(dims, data_offset, data)`` of a Float64MultiArray image; CdrError if it is not one."""
-    reader = _Reader(data)
-    dims = []
-    for _ in range(reader.count(12)):
-        label = reader.string()
-        dims.append((label, reader.u32(), reader.u32()))
-    data_offset = reader.u32()
-    return tuple(dims), data_offset, reader.doubles()

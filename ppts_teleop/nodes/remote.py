@@ -14,9 +14,8 @@ clock): watchdog -> reference (x1d, dx1d, ddx1d) -> PracticalController -> Event
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which both
 a command and fresh feedback are present; it is not restarted by stale data.
 
-On the wire (docs/performance.md): joint_states is read from a raw subscription by the CDR codec
-(nodes/wire.py), effort commands and trigger events go out as serialized images
-(:mod:`ppts_teleop.core.cdr`); the types and QoS are the standard ones.
+joint_states is read from a raw subscription by the CDR codec (nodes/wire.py), cheaper than
+rclpy's conversion into a message (docs/performance.md); its type and QoS are unchanged.
 """
 from collections import deque
 import json
@@ -24,7 +23,7 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 
-from ppts_teleop.core.cdr import encode_float64_array, JointStateCodec
+from ppts_teleop.core.cdr import JointStateCodec
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.params.remote import SCHEMA
@@ -90,10 +89,11 @@ class Remote(Node):
         self.tick_periods = deque(maxlen=20000)  # wall time between timer ticks (s)
         self._clock = self.get_clock()
         self._zero = [0.0, 0.0]
-        # The 1 kHz loop's messages travel as CDR images (effort, events, joint_states).
-        self._event_dims = [(EVENT_FIELDS, 5, 5)]
-        self._codec = JointStateCodec(JOINT_NAMES)
+        self._codec = JointStateCodec(JOINT_NAMES)  # reads the raw joint_states
         # Published messages are reused: publish() serializes them at once.
+        self._effort = Float64MultiArray()
+        self._event = Float64MultiArray()
+        self._event.layout.dim = [MultiArrayDimension(label=EVENT_FIELDS, size=5, stride=5)]
         n_state = len(STATE_FIELDS.split(','))
         self._controller_state = Float64MultiArray()
         self._controller_state.layout.dim = [MultiArrayDimension(label=STATE_FIELDS,
@@ -259,12 +259,15 @@ class Remote(Node):
         return tick
 
     def _publish_effort(self, u):
-        self.effort_pub.publish(encode_float64_array(u))
+        msg = self._effort
+        msg.data = u
+        self.effort_pub.publish(msg)
 
     def _publish_event(self, t, fired):
         inter = self.loop.inter_event(t, fired)
-        self.event_pub.publish(encode_float64_array(
-            [t, float(fired[0]), float(fired[1]), *inter], self._event_dims))
+        msg = self._event
+        msg.data = [t, float(fired[0]), float(fired[1]), *inter]
+        self.event_pub.publish(msg)
 
     def _publish_state(self, tick):
         ref, step, u, fired = tick.ref, tick.step, tick.u, tick.fired

@@ -12,14 +12,9 @@ Simulated time follows the node clock (``use_sim_time`` works): at every timer t
 integrated with fixed steps ``integration_step`` up to the clock's now, and the state is stamped
 with the simulated time it belongs to. A late tick catches up at most ``max_catch_up`` seconds;
 older backlog is dropped and counted (the simulation then runs slower than the clock).
-
-On the wire (docs/performance.md): joint_states goes out as a serialized image packed by
-:mod:`ppts_teleop.core.cdr` and commands are read from a raw subscription (nodes/wire.py); the
-types and QoS are the standard ones (RELIABLE, depth 10, both).
 """
 import numpy as np
 
-from ppts_teleop.core.cdr import JointStateCodec
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.remote import SCHEMA as REMOTE_SCHEMA
 from ppts_teleop.core.params.scara_sim import SCHEMA
@@ -28,7 +23,6 @@ from ppts_teleop.core.sim_hardware import SimHardware
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
-from ppts_teleop.nodes.wire import float64_array_data
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -59,7 +53,7 @@ class ScaraSim(Node):
         self.dt = float(p.integration_step)
         self.states_published = 0
         self._clock = self.get_clock()
-        self._codec = JointStateCodec(JOINT_NAMES)  # joint_states packed, published as bytes
+        self._state = JointState(name=list(JOINT_NAMES))  # reused: publish() serializes
         self.state_pub = self.create_publisher(JointState, 'joint_states', 10)
         self.driven = driven
         self.decimation = p.observation_decimation if driven else 1
@@ -69,7 +63,7 @@ class ScaraSim(Node):
             self.timer = None
         else:
             self.command_sub = self.create_subscription(
-                Float64MultiArray, 'effort_controller/commands', self.on_command, 10, raw=True)
+                Float64MultiArray, 'effort_controller/commands', self.on_command, 10)
             self.timer = self.create_timer(1.0 / p.publish_rate, self.on_tick)
         self.diagnostics = Updater(self, 1.0, hardware_id='scara_sim')
         self.diagnostics.add('simulation', self.on_diagnostics)
@@ -91,12 +85,11 @@ class ScaraSim(Node):
     def _now(self):
         return self._clock.now().nanoseconds * 1e-9
 
-    def on_command(self, data):
+    def on_command(self, msg):
         """Hold a finite torque command of the right length from its arrival on, else count it."""
-        effort = float64_array_data(data)   # raw subscription: the serialized message
-        if not self.hardware.write(effort, at=self._now()):
+        if not self.hardware.write(msg.data, at=self._now()):
             self.get_logger().warn(
-                f'rejected effort command {list(effort)} (need {self.model.nq} finite '
+                f'rejected effort command {list(msg.data)} (need {self.model.nq} finite '
                 f'values); {self.hardware.stats["commands_rejected"]} so far',
                 throttle_duration_sec=1.0)
 
@@ -122,9 +115,13 @@ class ScaraSim(Node):
         self.ticks += 1
         if self.ticks % self.decimation:
             return  # observation only (driven in-process): decimated
-        sec, nanosec = divmod(int(round(reading.t * 1e9)), 1_000_000_000)
-        self.state_pub.publish(self._codec.pack(sec, nanosec, reading.q.tolist(),
-                                                reading.dq.tolist(), reading.effort.tolist()))
+        msg = self._state
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(int(round(reading.t * 1e9)), 1_000_000_000)
+        msg.position = reading.q.tolist()
+        msg.velocity = reading.dq.tolist()
+        msg.effort = reading.effort.tolist()
+        self.state_pub.publish(msg)
         self.states_published += 1
 
     def on_diagnostics(self, status):

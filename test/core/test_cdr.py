@@ -2,13 +2,11 @@
 import math
 import random
 
-from ppts_teleop.core.cdr import (CdrError, decode_float64_array, decode_joint_state,
-                                  encode_float64_array, JointStateCodec)
+from ppts_teleop.core.cdr import CdrError, decode_joint_state, JointStateCodec
 
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 NAMES = ('scara_joint1', 'scara_joint2')
 
@@ -70,23 +68,6 @@ def test_unpack_of_other_names_or_lengths_falls_back_to_the_general_decoder():
         assert tuple(codec.unpack(serialize_message(msg))) == _fields(msg)
 
 
-def test_float64_array_both_ways():
-    """Float64MultiArray images with and without a layout, empty data, agree with rclpy."""
-    rng = random.Random(5)
-    for _ in range(100):
-        dims = [(_random_text(rng, 6), rng.randrange(2**32), rng.randrange(2**32))
-                for _ in range(rng.randrange(3))]
-        data = [rng.uniform(-10.0, 10.0) for _ in range(rng.randrange(7))]
-        offset = rng.randrange(2**32)
-        msg = Float64MultiArray(data=data)
-        msg.layout.dim = [MultiArrayDimension(label=a, size=b, stride=c) for a, b, c in dims]
-        msg.layout.data_offset = offset
-        assert decode_float64_array(serialize_message(msg)) == (tuple(dims), offset, tuple(data))
-        back = deserialize_message(encode_float64_array(data, dims, offset), Float64MultiArray)
-        assert [(d.label, d.size, d.stride) for d in back.layout.dim] == dims
-        assert back.layout.data_offset == offset and list(back.data) == data
-
-
 @pytest.mark.parametrize('cut', [0, 3, 10, 20, 40, 60, 131])
 def test_truncated_or_foreign_images_raise_cdr_error(cut):
     """Every prefix of an image fails with CdrError (the caller then falls back), never else."""
@@ -101,11 +82,11 @@ def test_truncated_or_foreign_images_raise_cdr_error(cut):
 
 def test_big_endian_and_absurd_lengths_raise_cdr_error():
     """A big-endian header or a sequence longer than the image is refused."""
-    data = bytearray(serialize_message(Float64MultiArray(data=[1.0])))
+    data = bytearray(serialize_message(JointState(name=['a'], position=[1.0])))
     with pytest.raises(CdrError):
-        decode_float64_array(b'\x00\x00' + bytes(data[2:]))
-    data[4:8] = (2**31).to_bytes(4, 'little')  # number of dims
+        decode_joint_state(b'\x00\x00' + bytes(data[2:]))
+    data[20:24] = (2**31).to_bytes(4, 'little')  # number of names (after stamp and frame_id)
     with pytest.raises(CdrError):
-        decode_float64_array(bytes(data))
+        decode_joint_state(bytes(data))
     with pytest.raises(CdrError):
         JointStateCodec(NAMES).pack(0, 0, [1.0], [float('nan')], ['x'])
