@@ -1,11 +1,16 @@
-"""The loop's CDR images reach standard subscribers of either reliability, and back."""
+"""joint_states: standard subscribers of either reliability get it; the remote's raw read works."""
+import json
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
 from harness import config, NodeProcess, wait_for
 import numpy as np
 import pytest
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from ros_probe import Probe
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 NAMES = ['scara_joint1', 'scara_joint2']
 TAU = [1.5, -0.5]
@@ -45,3 +50,41 @@ def test_joint_states_reach_reliable_and_best_effort_tools_and_commands_are_appl
             return np.allclose(reliable[-1][1].effort, TAU)
         assert wait_for(applied, 10.0, interval=0.2), sim.output()
         assert sim.interrupt() == 0
+
+
+def _states_received(diagnostics):
+    for _, msg in reversed(diagnostics):
+        for status in msg.status:
+            if status.name == 'remote: joint_states rate':
+                return int({kv.key: kv.value for kv in status.values}['events since startup'])
+    return None
+
+
+@pytest.mark.ros
+def test_remote_reads_raw_joint_states_of_a_foreign_publisher_and_rejects_bad_ones():
+    """A tool's JointState (other joint order, a frame id, RELIABLE) is read; NaN is refused."""
+    with Probe() as probe, NodeProcess('remote', params_file=config('remote.yaml')) as remote:
+        summaries = probe.subscribe('remote/summary', String)
+        diagnostics = probe.subscribe('/diagnostics', DiagnosticArray)
+        pub = probe.publisher('joint_states', JointState, qos=_qos(ReliabilityPolicy.RELIABLE))
+        good = JointState(name=list(reversed(NAMES)), position=[0.9, 0.3], velocity=[0.0, 0.1],
+                          effort=[0.0, 0.0])
+        good.header.frame_id = 'base_link'
+        bad = JointState(name=NAMES, position=[math.nan, 0.3], velocity=[0.0, 0.0])
+        assert wait_for(lambda: pub.get_subscription_count() > 0, 20.0), remote.output()
+
+        def summary():
+            return json.loads(summaries[-1][1].data) if summaries else {}
+        for _ in range(100):
+            pub.publish(good)
+            time.sleep(0.01)
+        for _ in range(5):
+            pub.publish(bad)
+            time.sleep(0.05)
+        assert wait_for(lambda: summary().get('feedback_rejected', 0) >= 1, 10.0), \
+            remote.output()
+        rejected = summary()['feedback_rejected']
+        assert rejected <= 5
+        assert wait_for(lambda: (_states_received(diagnostics) or 0) >= rejected + 50, 10.0), \
+            (_states_received(diagnostics), rejected)
+        assert remote.interrupt() == 0
