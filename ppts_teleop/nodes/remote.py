@@ -15,6 +15,9 @@ annulus) -> reference generator sample. Per control period (timer at ``control_r
 clock): watchdog -> reference (x1d, dx1d, ddx1d) -> PracticalController -> EventTrigger.
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which both
 a command and fresh feedback are present; it is not restarted by stale data.
+
+joint_states is read from a raw subscription by the CDR codec (nodes/wire.py), cheaper than
+rclpy's conversion into a message (docs/performance.md); its type and QoS are unchanged.
 """
 from collections import deque
 import json
@@ -22,6 +25,7 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 
+from ppts_teleop.core.cdr import JointStateCodec
 from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.keepalive import KEEPALIVE_LABEL
@@ -32,6 +36,7 @@ from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.wire import joint_state_image
 
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -87,6 +92,7 @@ class Remote(Node):
         self.tick_periods = deque(maxlen=20000)  # wall time between timer ticks (s)
         self._clock = self.get_clock()
         self._zero = [0.0, 0.0]
+        self._codec = JointStateCodec(JOINT_NAMES)  # reads the raw joint_states
         # Published messages are reused: publish() serializes them at once.
         self._effort = Float64MultiArray()
         self._keepalive = Float64MultiArray()
@@ -105,7 +111,7 @@ class Remote(Node):
         self.poses_received = 0      # input counts, read by the diagnostics' rate checks
         self.states_received = 0
         self.state_sub = None if hardware is not None else self.create_subscription(
-            JointState, 'joint_states', self.on_joint_state, newest)
+            JointState, 'joint_states', self.on_joint_state, newest, raw=True)
         self.enable_sub = self._enable_subscription(p.enable_topic, p.enable_button)
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
@@ -174,10 +180,11 @@ class Remote(Node):
                 self._now(), len(msg.buttons) > button and msg.buttons[button] == 1),
             qos_profile_sensor_data)
 
-    def on_joint_state(self, msg):
+    def on_joint_state(self, data):
         """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
         self.states_received += 1
         now = self._now()
+        msg = joint_state_image(data, self._codec)   # raw subscription: the serialized state
         try:
             names = msg.name
             if len(msg.position) != len(names or JOINT_NAMES) or \
@@ -194,7 +201,8 @@ class Remote(Node):
         except (ValueError, IndexError):
             x1 = x2 = [math.nan]
             effort = None
-        if not self.loop.on_feedback(now, self._seconds(msg.header.stamp), x1, x2, effort):
+        stamp = msg.sec + 1e-9 * msg.nanosec - self.epoch
+        if not self.loop.on_feedback(now, stamp, x1, x2, effort):
             self.get_logger().warn('rejected joint state (names or values)',
                                    throttle_duration_sec=1.0)
 
