@@ -22,11 +22,11 @@ import functools
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
 
+from ppts_teleop.core.cdr_fields import joy_buttons, pose_stamped
 from ppts_teleop.core.clutch import Clutch
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA
-from ppts_teleop.nodes.cdr import joy_buttons, pose_stamped
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -55,7 +55,7 @@ class Master(Node):
         # The hands' samples and buttons are taken at each tick, in the order they were received
         # (nodes/taken.py): the same fusion calls before each command as when each message had
         # its own callback, without a wake-up per message. Raw: the stamp and position are read
-        # from the bytes (nodes/cdr.py). The sensor-data QoS, deeper (depth is not matched).
+        # from the bytes (core/cdr_fields.py). The sensor-data QoS, deeper (depth is not matched).
         self._taken = Taken()
         sensor = qos_profile_sensor_data
         qos = QoSProfile(history=sensor.history, depth=INPUT_DEPTH,

@@ -25,10 +25,10 @@ import math
 
 import numpy as np
 
+from ppts_teleop.core.cdr_fields import header_stamp
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.relay import LINK_FIELDS, SCHEMA
 from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
-from ppts_teleop.nodes.cdr import header_stamp
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node

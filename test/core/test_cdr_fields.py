@@ -1,7 +1,7 @@
 """Fields read from serialized messages equal the deserialized message's."""
 from geometry_msgs.msg import PoseStamped, TwistStamped
 
-from ppts_teleop.nodes.cdr import header_stamp, joy_buttons, pose_stamped
+from ppts_teleop.core.cdr_fields import header_stamp, joy_buttons, pose_stamped
 
 import pytest
 

@@ -11,6 +11,7 @@ are not read here), then the fields in order, each aligned to its size counted f
 the header. A string is a uint32 length (the terminating NUL included) and its bytes.
 """
 import struct
+from typing import Optional, Tuple
 
 __all__ = ['header_stamp', 'joy_buttons', 'pose_stamped']
 
@@ -20,7 +21,7 @@ _ENDIAN = {True: '<', False: '>'}
 _POINT = {True: struct.Struct('<3d'), False: struct.Struct('>3d')}
 
 
-def header_stamp(data):
+def header_stamp(data: bytes) -> Optional[float]:
     """
     Return header.stamp (s) of a serialized message whose first field is a Header, or None.
 
@@ -32,7 +33,7 @@ def header_stamp(data):
     return (sec * 1_000_000_000 + nanosec) * 1e-9
 
 
-def pose_stamped(data):
+def pose_stamped(data: bytes) -> Optional[Tuple[float, Tuple[float, float, float]]]:
     """
     Return (header.stamp s, (x, y, z) m of pose.position) of a serialized PoseStamped.
 
@@ -52,7 +53,7 @@ def pose_stamped(data):
             _POINT[little].unpack_from(data, 4 + offset))
 
 
-def joy_buttons(data):
+def joy_buttons(data: bytes) -> Optional[Tuple[int, ...]]:
     """
     Return the ``buttons`` (tuple of int) of a serialized sensor_msgs/Joy.
 
