@@ -1,16 +1,24 @@
 """``make bench``: every benchmark module's figures, printed (speed targets live here)."""
+import argparse
 import importlib
 import json
 import sys
 import time
 
-# Each module has run() -> dict of figures.
+# Each module has run() -> dict of figures; ``pubsub`` is run only when named.
 MODULES = ['controller', 'replay', 'relay', 'remote', 'bags', 'stack']
+OPTIONAL = ['pubsub']
 
 
 def main(argv=None):
     """Run the benchmarks named on the command line (default: all) and print their figures."""
-    names = (sys.argv[1:] if argv is None else argv) or MODULES
+    parser = argparse.ArgumentParser(
+        prog='python -m ppts_teleop.bench',
+        description='Run benchmarks and print their figures (docs/performance.md).')
+    parser.add_argument('names', nargs='*', choices=MODULES + OPTIONAL, metavar='NAME',
+                        help=f'benchmarks to run (default: all of {" ".join(MODULES)}; '
+                        f'also: {" ".join(OPTIONAL)})')
+    names = parser.parse_args(sys.argv[1:] if argv is None else argv).names or MODULES
     results = {}
     for name in names:
         module = importlib.import_module(f'ppts_teleop.bench.{name}')
