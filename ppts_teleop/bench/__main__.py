@@ -15,10 +15,14 @@ def main(argv=None):
     parser = argparse.ArgumentParser(
         prog='python -m ppts_teleop.bench',
         description='Run benchmarks and print their figures (docs/performance.md).')
-    parser.add_argument('names', nargs='*', choices=MODULES + OPTIONAL, metavar='NAME',
+    parser.add_argument('names', nargs='*', metavar='NAME',
                         help=f'benchmarks to run (default: all of {" ".join(MODULES)}; '
                         f'also: {" ".join(OPTIONAL)})')
     names = parser.parse_args(sys.argv[1:] if argv is None else argv).names or MODULES
+    unknown = [name for name in names if name not in MODULES + OPTIONAL]
+    if unknown:
+        parser.error(f'unknown benchmark {", ".join(unknown)} (choose from '
+                     f'{", ".join(MODULES + OPTIONAL)})')
     results = {}
     for name in names:
         module = importlib.import_module(f'ppts_teleop.bench.{name}')
