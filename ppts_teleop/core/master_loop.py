@@ -12,6 +12,7 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
+from ppts_teleop.core.clock_jump import ClockJump
 from ppts_teleop.core.kalman_fusion import FusionConfig, HandFusion
 from ppts_teleop.core.params.master import MasterConfig
 
@@ -45,6 +46,7 @@ class MasterLoop:
         self.active: Tuple[str, ...] = ()          # the hands fused at the last tick
         self.commands = 0
         self.clock_resets = 0
+        self.clock = ClockJump()   # jumps of the master's clock (core/clock_jump.py)
 
     def on_sample(self, side: str, stamp: float, position: Sequence[float]) -> bool:
         """Fuse one ``side`` sample (position m) at its ``stamp`` (s); False when dropped."""
@@ -54,12 +56,13 @@ class MasterLoop:
         """
         Return the command at ``now`` (s): (t_ref s, position m, velocity m/s), or None.
 
-        None when no hand is active (both silent, or none yet). A clock that jumped back by
-        more than 1 s (bag loop) resets the fusion. :attr:`active` says which hands count.
+        None when no hand is active (both silent, or none yet). A jump of the clock (bag loop,
+        time set forward), or a clock more than 1 s behind the fused samples, resets the
+        fusion. :attr:`active` says which hands count.
         """
         fusion = self.fusion
         t_last = fusion.time
-        if t_last is not None and now < t_last - 1.0:
+        if self.clock.check(now) or t_last is not None and now < t_last - 1.0:
             fusion.reset()                          # the clock jumped back (bag loop)
             self.clock_resets += 1
             t_last = None

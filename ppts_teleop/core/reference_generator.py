@@ -203,6 +203,19 @@ class ReferenceGenerator:
         self.rebases += 1
         return True
 
+    def shift(self, jump: float) -> None:
+        """
+        Move the local times held by ``jump`` (s): this side's clock jumped, the stamps did not.
+
+        The filter state and the samples are kept; arrival - stamp of the samples moves with
+        the local clock, so the playback goes on from the same stamp (no step of the input).
+        """
+        if self.t is not None:
+            self.t += jump
+        self._delays = deque([d + jump for d in self._delays], maxlen=self._delays.maxlen)
+        self._min_delay += jump
+        self._jump.clear()
+
     def playback_time(self, t: float) -> float:
         """Time (s, stamp scale) whose interpolated sample drives the filter at local time t."""
         return t - self._min_delay - self.config.lead

@@ -2,14 +2,15 @@
 The link's logic, without ROS: items in, the same items out ``delay`` seconds later.
 
 One :class:`RelayLoop` holds the :class:`~ppts_teleop.core.delay_line.DelayLine` shared by all
-relayed topics (order kept within and across them), the reset on a clock that jumped back (bag
-loop), live link changes (delay, jitter, loss) and the wake-up time of the release timer. The
+relayed topics (order kept within and across them), the reset on a jump of the clock (a bag
+loop, simulated time set forward: what is held belongs to a time line that is gone), live link changes (delay, jitter, loss) and the wake-up time of the release timer. The
 ``relay`` node wires it to serialized topics; the deterministic replay drives it on bag time, so
 both run the same code. Times are seconds on one clock.
 """
 import dataclasses
 from typing import Any, Dict, List, Mapping, Optional, Tuple
 
+from ppts_teleop.core.clock_jump import ClockJump
 from ppts_teleop.core.delay_line import DelayConfig, DelayLine
 from ppts_teleop.core.params.relay import LINK_FIELDS, RelayConfig
 
@@ -31,8 +32,8 @@ class RelayLoop:
     def __init__(self, r: RelayConfig):
         """Build the delay line from ``r``."""
         self.line = DelayLine(delay_config(r))
-        self.last_now: Optional[float] = None
-        self.clock_resets = 0
+        self.clock = ClockJump()     # core/clock_jump.py
+        self.clock_jump_drops = 0    # items held across a jump of the clock, dropped
 
     @property
     def delay(self) -> float:
@@ -42,6 +43,7 @@ class RelayLoop:
     def push(self, now: float, item: Any) -> bool:
         """Queue ``item`` arrived at ``now`` (s); True when it became the next to release."""
         line = self.line
+        self._rebase(now)
         was_empty = len(line) == 0
         return line.push(now, (now, item)) and was_empty
 
@@ -49,13 +51,21 @@ class RelayLoop:
         """
         Return the (arrival s, item) pairs due at ``now`` (s), in order.
 
-        A clock that jumped back by more than 1 ms empties the line first.
+        A jump of the clock (back or forward) empties the line first (:meth:`_rebase`).
         """
-        if self.last_now is not None and now < self.last_now - 1e-3:
-            self.line.clear()                            # the clock jumped back (bag loop)
-            self.clock_resets += 1
-        self.last_now = now
+        self._rebase(now)
         return self.line.pop_due(now)
+
+    def _rebase(self, now: float) -> None:
+        """Drop what is held when the clock jumped (counted: ``clock_jump_drops``)."""
+        if self.clock.check(now):
+            self.clock_jump_drops += len(self.line)
+            self.line.clear()
+
+    @property
+    def clock_resets(self) -> int:
+        """Return how often the line was emptied by a jump of the clock (back or forward)."""
+        return self.clock.back + self.clock.forward
 
     def wait(self, now: float, tick: float) -> float:
         """Seconds from ``now`` until the next release, at least ``tick`` (idle: IDLE_PERIOD)."""

@@ -8,7 +8,9 @@ period: watchdog -> reference (x1d, dx1d, ddx1d) -> PracticalController -> Event
 by step on bag time, so both run exactly the same code. Times are seconds on one clock scale.
 
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which a
-command and fresh feedback are both present; stale data do not restart it.
+command and fresh feedback are both present; stale data do not restart it. A jump of this
+loop's clock (:mod:`~ppts_teleop.core.clock_jump`) moves every time held by it: the PPTS time t
+runs on (the funnel kc(t) never jumps), what arrived before it counts as long ago.
 """
 from collections import deque
 from dataclasses import dataclass
@@ -17,6 +19,7 @@ from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from ppts_teleop.core.clock_jump import ClockJump, shifted
 from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.errors import DomainError
@@ -194,6 +197,29 @@ class RemoteLoop:
         self.last_tick: Optional[float] = None
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
+        self.clock = ClockJump()
+
+    def observe(self, now: float) -> float:
+        """
+        Check ``now`` (s) for a jump of this loop's clock; on one, re-base; return the jump (s).
+
+        Called at every entry. Times held move by the jump less one period (t, the reference,
+        the feedback age go on by one period); the watchdog and the deadman forget arrivals.
+        """
+        jump = self.clock.check(now)
+        if jump:
+            shift = jump - self.dt
+            if self.t_start is not None:
+                self.t_start += shift
+            self.watchdog.forget()
+            self.deadman.last = math.nan
+            self.reference.shift(shift)
+            self.feedback_stamp += shift
+            self.sent = shifted(self.sent, shift, self.sent.maxlen)
+            self.ref_history = shifted(self.ref_history, shift, self.ref_history.maxlen)
+            if self.last_tick is not None:
+                self.last_tick += shift
+        return jump
 
     def _make_trigger(self, p: RemoteConfig) -> Any:
         t = p.trigger
@@ -232,6 +258,7 @@ class RemoteLoop:
 
     def on_pose(self, now: float, stamp: float, position: Sequence[float]) -> PoseResult:
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
+        self.observe(now)
         if not self.deadman.admit(now):
             return PoseResult(False, reason='not enabled: the deadman input is not held')
         try:
@@ -267,6 +294,7 @@ class RemoteLoop:
 
         Returns False (and counts it) for a state that is not two finite values each.
         """
+        self.observe(now)
         x1 = np.asarray(x1, dtype=float).reshape(-1)
         x2 = np.asarray(x2, dtype=float).reshape(-1)
         finite = all(map(math.isfinite, x1.tolist() + x2.tolist()))
@@ -285,6 +313,7 @@ class RemoteLoop:
     def control(self, now: float) -> Tick:
         """One control period at ``now``: watchdog, reference, controller, trigger."""
         tick = Tick()
+        self.observe(now)
         if self.last_tick is not None:
             self.stats.periods.append(now - self.last_tick)
         self.last_tick = now
@@ -427,6 +456,7 @@ class RemoteLoop:
             'duplicate_drops': s.duplicates,
             'future_stamp_drops': s.future_stamps,
             'stamp_clock_jumps': self.reference.rebases,
+            **self.clock.counts(),
             'deadman_refused': self.deadman.refused,
             'deadman_releases': self.deadman.releases,
             'workspace_box_clamps': self.limits.box_clamps,

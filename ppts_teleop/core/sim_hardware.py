@@ -20,6 +20,7 @@ from typing import Deque, Optional, Tuple, TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from ppts_teleop.core.clock_jump import ClockJump, shifted
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 
@@ -125,6 +126,7 @@ class SimHardware:
         self._effort = self.command
         self.stats = {'commands_received': 0, 'commands_rejected': 0, 'saturated_commands': 0,
                       'plant_steps': 0, 'late_ticks': 0, 'dropped_time': 0.0}
+        self.clock = ClockJump()   # jumps of the caller's clock (core/clock_jump.py)
 
     @classmethod
     def from_params(cls, model: 'RobotModel', p: 'SimConfig',
@@ -168,6 +170,7 @@ class SimHardware:
             self.pending.clear()
             self.command = data
         else:
+            self._rebase(at)
             self.pending.append((at, data))
         return True
 
@@ -176,16 +179,29 @@ class SimHardware:
         """Make plant time now correspond to caller time ``now`` (s): the first tick or a jump."""
         self.origin = now - self.plant.t
 
+    def _rebase(self, now: float) -> None:
+        """
+        Move the caller times held (origin, pending commands) by a jump of the caller's clock.
+
+        The plant keeps its state and its time: it neither waits for the clock to pass its old
+        time (a jump back) nor integrates the jump (forward); counted in ``self.clock``.
+        """
+        jump = self.clock.check(now)
+        if jump and self.origin is not None:
+            self.origin += jump
+            self.pending = shifted(self.pending, jump)
+
     def advance(self, now: float, q_out: Optional[np.ndarray] = None) -> int:
         """
         Integrate up to caller time ``now`` (s) in plant steps; return the number of steps.
 
         Pending commands switch in at the plant step of their time. A backlog beyond
-        ``max_catch_up`` is dropped (``late_ticks``, ``dropped_time``); a clock that jumped back
-        by more than 1 s re-aligns. q after each step goes to ``q_out`` when given.
+        ``max_catch_up`` is dropped (``late_ticks``, ``dropped_time``); a jump of the clock
+        re-bases (:meth:`_rebase`). q after each step goes to ``q_out`` when given.
         """
         plant = self.plant
-        if self.origin is None or now < self.origin + plant.t - 1.0:
+        self._rebase(now)
+        if self.origin is None:
             self.align(now)
         assert self.origin is not None
         behind = now - (self.origin + plant.t)

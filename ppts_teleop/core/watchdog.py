@@ -93,6 +93,14 @@ class Watchdog:
         self.last_feedback = float(t)
         self._suspect['feedback'] = False
 
+    def forget(self) -> None:
+        """
+        Count every arrival so far as long ago: the clock jumped, their times are on its old line.
+
+        Data that arrive again are fresh at once; if none do, the state goes stale as usual.
+        """
+        self.last_command = self.last_feedback = -math.inf
+
     def _age(self, last: float, t: float) -> float:
         return math.inf if math.isnan(last) else t - last
 

@@ -150,6 +150,7 @@ class Master(Node):
         stats['active_hands'] = ','.join(self.active) or 'none'
         stats['commands'] = self.commands
         stats['clock_resets'] = self.loop.clock_resets
+        stats.update(self.loop.clock.counts())
         stats['hand_dropouts'] = self.hand_dropouts
         stats['clutch'] = 'held' if self.clutch.pressed else 'released'
         stats['clutch_engagements'] = self.clutch.engagements

@@ -216,7 +216,7 @@ class Relay(Node):
         stamp = np.array(self.stamp_delays)
         out['stamp_delay_p50_s'] = float(np.percentile(stamp, 50)) if stamp.size else math.nan
         out['stamp_delay_p99_s'] = float(np.percentile(stamp, 99)) if stamp.size else math.nan
-        out['clock_resets'] = self.link.clock_resets
+        out.update(self.link.clock.counts(), clock_jump_drops=self.link.clock_jump_drops)
         for i, topic in enumerate(self.inputs):
             out[f'received[{topic}]'] = self.received[i]
             out[f'released[{topic}]'] = self.released[i]

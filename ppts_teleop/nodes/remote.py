@@ -204,6 +204,8 @@ class Remote(Node):
     def _control(self):
         now = self._now()
         deadlines = self.deadlines
+        if self.loop.observe(now):   # the clock jumped: the timer's grid starts again
+            deadlines.due = now
         if deadlines.due is None:   # first tick: it serves the grid point at or before now
             dt = self.loop.dt
             deadlines.due = self._timer_start + dt * math.floor(

@@ -126,7 +126,7 @@ class ScaraSim(Node):
 
     def on_diagnostics(self, status):
         """Report the hardware counters and the plant state."""
-        values = dict(self.hardware.stats)
+        values = dict(self.hardware.stats, **self.hardware.clock.counts())
         bad = values['commands_rejected'] > 0 or values['late_ticks'] > 0
         status.summary(WARN if bad else OK, 'rejected commands or late ticks' if bad else 'ok')
         values['states_published'] = self.states_published
