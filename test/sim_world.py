@@ -57,6 +57,7 @@ class SimWorld:
         self.sent = {'circle': 0, 'nan': 0, 'far': 0}
         self.now_ns = 1000 * 10 ** 9
         self.lockstep = True
+        self._jumps = []            # clock jumps (ns) to apply at the next step (jump())
         self._states = probe.messages.get('joint_states') or probe.subscribe(
             'joint_states', JointState, qos=qos_profile_sensor_data)
         self._desired = probe.messages.get('remote/desired_joint_states') or probe.subscribe(
@@ -88,6 +89,10 @@ class SimWorld:
         next_t = time.monotonic()
         while self._running:
             self.now_ns += STEP_NS
+            while self._jumps:        # the operator's circle goes on where it was
+                jump = self._jumps.pop()
+                self.now_ns += jump
+                self.paused_ns += jump
             step += 1
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = divmod(self.now_ns, 10 ** 9)
@@ -115,6 +120,10 @@ class SimWorld:
         states, desired = self._states, self._desired
         return bool(states) and _stamp_ns(states[-1][1]) >= self.now_ns and (
             not desired or _stamp_ns(desired[-1][1]) >= self.now_ns)
+
+    def jump(self, seconds):
+        """Set the clock ``seconds`` ahead (< 0: back) at the next step; poses go on."""
+        self._jumps.append(int(round(seconds * 1e9)))
 
     def run_for(self, seconds, timeout):
         """Wait until ``seconds`` of simulated time have passed (wall ``timeout``)."""
