@@ -391,8 +391,8 @@ class RemoteLoop:
         """
         s = self.feedback_stamp
         hist = self.ref_history
-        if not hist or s < hist[0][0]:
-            return
+        if not hist or s < hist[0][0] or s > hist[-1][0] + self.watchdog.config.feedback_timeout:
+            return   # (a stamp past the newest reference: one of the old time line of a jump)
         k = len(hist) - 1
         while k > 0 and hist[k][0] > s:
             k -= 1

@@ -1,4 +1,5 @@
 """Jumps of a node's own clock (core/clock_jump.py) in the plant, the link, the master, the remote."""
+import dataclasses
 import math
 from pathlib import Path
 
@@ -120,10 +121,20 @@ def test_after_a_jump_back_stale_feedback_does_not_look_fresh(remote_params):
 
 
 def test_after_a_jump_a_deadman_press_of_the_old_time_line_does_not_count(remote_params):
-    import dataclasses
     loop = RemoteLoop(dataclasses.replace(remote_params, enable_topic='enable'))
     loop.deadman.press(10.0, True)
     assert loop.on_pose(10.01, 9.5, [0.05, 0.0, 0.0]).accepted
     assert not loop.on_pose(2.0, 1.5, [0.05, 0.0, 0.0]).accepted   # 8 s back
     loop.deadman.press(2.01, True)
     assert loop.deadman.enabled(2.02) and not math.isnan(loop.deadman.last)
+
+
+def test_a_joint_state_stamped_on_the_old_time_line_is_not_measured(remote_params):
+    """The remote's clock jumped back first; scara_sim's state still has an old-line stamp."""
+    loop = RemoteLoop(remote_params)
+    drive(loop, 3.0)
+    q = loop.reference.state[0] + 0.5
+    loop.control(0.5)
+    loop.on_feedback(0.5005, 3.0005, q, np.zeros(2))
+    loop.control(0.501)
+    assert loop.summary()['constraint_violations'] == 0
