@@ -20,11 +20,11 @@ the deterministic replay and the composed remote.
 """
 from collections import deque
 import math
-
 from typing import Any, Callable, Deque, List, Optional
 
 import numpy as np
 
+from ppts_teleop.core.clock_jump import ClockJump
 from ppts_teleop.core.sim_hardware import check_substeps, JointReading, SimHardware
 
 __all__ = ['ClosedLoop', 'STOP']
@@ -65,6 +65,7 @@ class ClosedLoop:
         self.next_slot: Optional[float] = None   # time (s) of the next period of run_until
         self.late_periods = 0            # periods run a period or more behind the clock
         self.dropped_periods = 0         # periods dropped beyond max_backlog
+        self.clock = ClockJump()         # run_until's clock (core/clock_jump.py)
 
     def step(self, now: float, q_out: Optional[np.ndarray] = None) -> bool:
         """
@@ -98,8 +99,9 @@ class ClosedLoop:
         reading of the last period run (e.g. a joint state publisher).
         """
         period = self.period
-        if self.next_slot is None or now - self.next_slot > self.max_backlog:
-            if self.next_slot is not None:
+        back = self.clock.check(now) < 0.0   # the clock jumped back: the grid starts again
+        if self.next_slot is None or back or now - self.next_slot > self.max_backlog:
+            if self.next_slot is not None and not back:
                 self.dropped_periods += int((now - self.next_slot) / period)
             self.next_slot = now
             self.hardware.align(now + self.clock_offset)

@@ -3,12 +3,13 @@ The link's logic, without ROS: items in, the same items out ``delay`` seconds la
 
 One :class:`RelayLoop` holds the :class:`~ppts_teleop.core.delay_line.DelayLine` shared by all
 relayed topics (order kept within and across them), the reset on a jump of the clock (a bag
-loop, simulated time set forward: what is held belongs to a time line that is gone), live link changes (delay, jitter, loss) and the wake-up time of the release timer. The
-``relay`` node wires it to serialized topics; the deterministic replay drives it on bag time, so
-both run the same code. Times are seconds on one clock.
+loop, simulated time set forward: what is held belongs to a time line that is gone), live
+link changes (delay, jitter, loss) and the wake-up time of the release timer. The ``relay``
+node wires it to serialized topics; the deterministic replay drives it on bag time, so both
+run the same code. Times are seconds on one clock.
 """
 import dataclasses
-from typing import Any, Dict, List, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Tuple
 
 from ppts_teleop.core.clock_jump import ClockJump
 from ppts_teleop.core.delay_line import DelayConfig, DelayLine

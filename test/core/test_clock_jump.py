@@ -1,4 +1,4 @@
-"""Jumps of a node's own clock (core/clock_jump.py) in the plant, the link, the master, the remote."""
+"""Jumps of a node's own clock (core/clock_jump.py): plant, link, master, remote."""
 import dataclasses
 import math
 from pathlib import Path
@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from ppts_teleop.core.clock_jump import ClockJump
+from ppts_teleop.core.closed_loop import ClosedLoop
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA as MASTER
@@ -103,7 +104,8 @@ def test_the_ppts_time_runs_on_and_tracking_resumes_after_a_jump(remote_params, 
     t_after = _tick_t(loop, 3.001 + jump, q)
     assert t_after == pytest.approx(t_before + DT, abs=1e-9)   # kc(t) does not jump
     summary = drive(loop, 5.0 + jump, t0=3.002 + jump)       # stamps on the new line too
-    assert summary['clock_jumps_back'] == (jump < 0) and summary['clock_jumps_forward'] == (jump > 0)
+    assert summary['clock_jumps_back'] == (jump < 0)
+    assert summary['clock_jumps_forward'] == (jump > 0)
     assert summary['stamp_clock_jumps'] == 1 and summary['state'] == 'TRACKING'
     assert summary['constraint_violations'] == 0 and summary['stale_feedback_entries'] == 0
     assert loop.reference.newest_stamp == pytest.approx(4.992 + jump - 0.5)  # the last pose
@@ -138,3 +140,18 @@ def test_a_joint_state_stamped_on_the_old_time_line_is_not_measured(remote_param
     loop.on_feedback(0.5005, 3.0005, q, np.zeros(2))
     loop.control(0.501)
     assert loop.summary()['constraint_violations'] == 0
+
+
+def test_the_composed_lockstep_loop_starts_its_grid_again_after_a_jump_back():
+    """Before: after a jump back it ran no period until the clock passed its old time."""
+    model = RobotModel.from_urdf(urdf_path('scara_2dof.urdf'))
+    plant = Plant(model, 1e-4, effort_limit=[40.0, 20.0])
+    plant.reset([0.2, 1.0], [0.0, 0.0])
+    slots = []
+    loop = ClosedLoop(SimHardware(plant), lambda now, r: slots.append(now), DT)
+    loop.run_until(10.0)
+    assert loop.run_until(10.01) == 10
+    t_plant = plant.t
+    assert loop.run_until(2.0) == 1 and loop.run_until(2.01) == 10
+    assert plant.t == pytest.approx(t_plant + 11 * DT)   # state kept, time runs on
+    assert loop.dropped_periods == 0 and loop.clock.back == 1
