@@ -7,6 +7,8 @@ a loop is called with, as rclpy's ``JumpThreshold`` (min_backward, min_forward) 
 the core, so that the replay and the unit tests run the same rule: ``now`` older than the
 previous one by more than ``back_tolerance`` is a jump back; newer by more than
 ``forward_threshold`` a jump forward. :meth:`ClockJump.check` returns the jump (s, < 0 back).
+A clock at 0 has not started (``use_sim_time`` before the first /clock): the step from it is
+its start, not a jump.
 
 What the loops do with it (docs/reliability.md): every time they hold on the old time line is
 moved by the jump and their state is kept, so ages, delays and the PPTS time run on across it:
@@ -55,7 +57,7 @@ class ClockJump:
     def check(self, now: float) -> float:
         """Record ``now`` (s); return the jump from the previous now (s), 0.0 when none."""
         last, self.last = self.last, now
-        if last is None:
+        if last is None or last == 0.0:   # ROS time 0: no /clock yet; its end is no jump
             return 0.0
         step = now - last
         if step < -self.back_tolerance:

@@ -42,6 +42,9 @@ def test_back_beyond_the_tolerance_and_forward_beyond_the_threshold_are_jumps():
     assert clock.counts() == {'clock_jumps_back': 1, 'clock_jumps_forward': 1}
     with pytest.raises(ConfigError):
         ClockJump(forward_threshold=0.0)
+    started = ClockJump()
+    assert started.check(0.0) == 0.0 and started.check(1000.0) == 0.0   # the first /clock
+    assert started.counts() == {'clock_jumps_back': 0, 'clock_jumps_forward': 0}
 
 
 def test_the_plant_rebases_its_time_and_keeps_its_state():
