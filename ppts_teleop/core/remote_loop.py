@@ -8,17 +8,20 @@ period: watchdog -> reference (x1d, dx1d, ddx1d) -> PracticalController -> Event
 by step on bag time, so both run exactly the same code. Times are seconds on one clock scale.
 
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which a
-command and fresh feedback are both present; stale data do not restart it.
+command and fresh feedback are both present; stale data do not restart it. A jump of this
+loop's clock (:mod:`~ppts_teleop.core.clock_jump`) moves every time held by it: the PPTS time t
+runs on (the funnel kc(t) never jumps), what arrived before it counts as long ago.
 While the remote controls, the held command is re-sent after ``command_keepalive`` s without
 a send (``Tick.keepalive``, core/keepalive.py): no trigger event, the control is unchanged.
 """
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ppts_teleop.core.clock_jump import ClockJump, shifted
 from ppts_teleop.core.controller import ControlStep
 from ppts_teleop.core.controller_practical import PracticalConfig, PracticalController
 from ppts_teleop.core.errors import DomainError
@@ -29,6 +32,7 @@ from ppts_teleop.core.reference import Reference
 from ppts_teleop.core.reference_generator import (DuplicateStamp, FutureStamp, ReferenceConfig,
                                                   ReferenceGenerator)
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
+from ppts_teleop.core.run_stats import OTHER_CLOCK, RunStats
 from ppts_teleop.core.safety import CommandLimits, Deadman, SafetyConfig
 from ppts_teleop.core.scara import Scara, WorkspaceMap
 from ppts_teleop.core.trigger import make_trigger
@@ -41,30 +45,6 @@ RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspa
            'feedback.command_delay', 'feedback.max_age', 'state_decimation', 'command_keepalive')
 """Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
-# s: a device -> effort latency this large is two clocks' offset (bag time against the wall
-# clock: decades), not a delay: such figures are not measurable on one clock.
-OTHER_CLOCK = 3600.0
-
-
-Floats = Union[Sequence[float], np.ndarray]
-"""Joint values: a list of floats (the fast path) or an array."""
-
-
-def _floats(x, n=None):
-    """Return the values of ``x`` as a list of floats (a scalar repeated ``n`` times)."""
-    if isinstance(x, list):
-        return x
-    values = x.tolist() if isinstance(x, np.ndarray) else np.asarray(x, dtype=float).tolist()
-    if not isinstance(values, list):
-        return [values] * (1 if n is None else n)
-    return values
-
-
-def _norm(values):
-    """Euclidean norm of a list of floats (NaN when one is NaN)."""
-    return math.sqrt(sum([v * v for v in values]))
-
-
 def _box(values: Sequence[float]) -> Tuple[float, float, float, float]:
     x_min, x_max, y_min, y_max = (float(v) for v in values)
     return x_min, x_max, y_min, y_max
@@ -74,56 +54,6 @@ def safety_config(p: RemoteConfig) -> SafetyConfig:
     """Return the SafetyConfig of the remote's config ``p``."""
     return SafetyConfig(require_enable=bool(p.enable_topic), enable_timeout=p.enable_timeout,
                         workspace_box=_box(p.workspace_box), speed_limit=p.command_speed_limit)
-
-
-class RunStats:
-    """Counters and the figures of merit of a run."""
-
-    def __init__(self, T: float, window: int = 20000):
-        self.T = T
-        self.control_periods = 0
-        self.commands_sent = 0
-        self.zero_commands = 0
-        self.constraint_violations = 0
-        self.barrier_violations = 0
-        self.nan_drops = 0
-        self.ik_clamps = 0
-        self.out_of_order = 0
-        self.duplicates = 0              # same stamp as the newest: a repeat (slow device)
-        self.future_stamps = 0           # stamped ahead of the link's delay (a clock error)
-        self.latency_other_clock = 0     # commands whose stamps are on another clock
-        self.feedback_rejected = 0
-        self.skipped_periods = 0
-        self.z1_max_after_T = 0.0
-        self.e1_max_after_T = 0.0
-        self.e2_max_after_T = 0.0
-        self.samples_after_T = 0
-        self.latency: Deque[float] = deque(maxlen=window)
-        self.periods: Deque[float] = deque(maxlen=window)
-        self.feedback_age: Deque[float] = deque(maxlen=window)
-
-    def record(self, t: float, e1: Floats, e2: Floats, z1: Floats, kc: float,
-               lower: Floats, upper: Floats) -> None:
-        """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
-        e1 = _floats(e1)
-        lower, upper = _floats(lower, len(e1)), _floats(upper, len(e1))
-        for e, lo, up in zip(e1, lower, upper):
-            if e <= lo or e >= up:
-                self.constraint_violations += 1
-                break
-        nz1 = _norm(_floats(z1))
-        if nz1 >= kc:
-            self.barrier_violations += 1
-        if t >= self.T:
-            self.samples_after_T += 1
-            self.z1_max_after_T = max(self.z1_max_after_T, nz1)
-            self.e1_max_after_T = max(self.e1_max_after_T, _norm(e1))
-            self.e2_max_after_T = max(self.e2_max_after_T, _norm(_floats(e2)))
-
-    @staticmethod
-    def percentile(values: Sequence[float], q: float) -> float:
-        """Percentile q (0..100) of a deque, NaN when empty."""
-        return float(np.percentile(np.fromiter(values, float), q)) if values else math.nan
 
 
 @dataclass(frozen=True)
@@ -200,6 +130,30 @@ class RemoteLoop:
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
         self.keepalive = KeepAlive(p.command_keepalive)
+        self.clock = ClockJump()
+
+    def observe(self, now: float) -> float:
+        """
+        Check ``now`` (s) for a jump of this loop's clock; on one, re-base; return the jump (s).
+
+        Called at every entry. Times held move by the jump less one period (t, the reference,
+        the feedback age go on by one period); the watchdog and the deadman forget arrivals.
+        """
+        jump = self.clock.check(now)
+        if jump:
+            shift = jump - self.dt
+            if self.t_start is not None:
+                self.t_start += shift
+            self.watchdog.forget()
+            self.deadman.last = math.nan
+            self.reference.shift(shift)
+            self.feedback_stamp += shift
+            self.sent = shifted(self.sent, shift, self.sent.maxlen)
+            self.ref_history = shifted(self.ref_history, shift, self.ref_history.maxlen)
+            if self.last_tick is not None:
+                self.last_tick += shift
+            self.keepalive.last_sent += shift   # NaN (nothing sent yet) stays NaN
+        return jump
 
     def _make_trigger(self, p: RemoteConfig) -> Any:
         t = p.trigger
@@ -241,6 +195,7 @@ class RemoteLoop:
 
     def on_pose(self, now: float, stamp: float, position: Sequence[float]) -> PoseResult:
         """Map a command position (master frame, m) stamped ``stamp`` to a reference sample."""
+        self.observe(now)
         if not self.deadman.admit(now):
             return PoseResult(False, reason='not enabled: the deadman input is not held')
         try:
@@ -276,6 +231,7 @@ class RemoteLoop:
 
         Returns False (and counts it) for a state that is not two finite values each.
         """
+        self.observe(now)
         x1 = np.asarray(x1, dtype=float).reshape(-1)
         x2 = np.asarray(x2, dtype=float).reshape(-1)
         finite = all(map(math.isfinite, x1.tolist() + x2.tolist()))
@@ -294,6 +250,7 @@ class RemoteLoop:
     def control(self, now: float) -> Tick:
         """One control period at ``now``: watchdog, reference, controller, trigger."""
         tick = Tick()
+        self.observe(now)
         if self.last_tick is not None:
             self.stats.periods.append(now - self.last_tick)
         self.last_tick = now
@@ -380,8 +337,8 @@ class RemoteLoop:
         """
         s = self.feedback_stamp
         hist = self.ref_history
-        if not hist or s < hist[0][0]:
-            return
+        if not hist or s < hist[0][0] or s > hist[-1][0] + self.watchdog.config.feedback_timeout:
+            return   # (a stamp past the newest reference: one of the old time line of a jump)
         k = len(hist) - 1
         while k > 0 and hist[k][0] > s:
             k -= 1
@@ -446,6 +403,7 @@ class RemoteLoop:
             'duplicate_drops': s.duplicates,
             'future_stamp_drops': s.future_stamps,
             'stamp_clock_jumps': self.reference.rebases,
+            **self.clock.counts(),
             'deadman_refused': self.deadman.refused,
             'deadman_releases': self.deadman.releases,
             'workspace_box_clamps': self.limits.box_clamps,
