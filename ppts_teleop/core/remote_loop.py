@@ -45,6 +45,7 @@ RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspa
            'feedback.command_delay', 'feedback.max_age', 'state_decimation', 'command_keepalive')
 """Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
+
 def _box(values: Sequence[float]) -> Tuple[float, float, float, float]:
     x_min, x_max, y_min, y_max = (float(v) for v in values)
     return x_min, x_max, y_min, y_max

@@ -23,8 +23,8 @@ from typing import Deque, Optional, Tuple, TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ppts_teleop.core.command_watchdog import brake_config, BrakeConfig, CommandWatchdog
 from ppts_teleop.core.clock_jump import ClockJump, shifted
+from ppts_teleop.core.command_watchdog import brake_config, BrakeConfig, CommandWatchdog
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 
