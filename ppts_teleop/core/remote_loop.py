@@ -45,6 +45,13 @@ RUNTIME = ('trigger.', 'watchdog.', 'workspace.scale', 'workspace.yaw', 'workspa
            'feedback.command_delay', 'feedback.max_age', 'state_decimation', 'command_keepalive')
 """Parameter names (or prefixes) :meth:`RemoteLoop.reconfigure` applies; the rest are read-only."""
 
+JUMP_BACK_TOLERANCE = 2.0
+"""
+s: a step back of the remote's ``now`` up to this is no clock jump. Its ``now`` values come from
+the control periods and from the arrivals; in-process (``remote_composed``) the periods run on a
+catch-up grid up to 1 s behind the arrivals' now, which a 1 ms tolerance took for jumps back.
+"""
+
 
 def _box(values: Sequence[float]) -> Tuple[float, float, float, float]:
     x_min, x_max, y_min, y_max = (float(v) for v in values)
@@ -131,7 +138,7 @@ class RemoteLoop:
         self.last_event = [math.nan, math.nan]
         self.trigger_totals = np.zeros(2, dtype=int)
         self.keepalive = KeepAlive(p.command_keepalive)
-        self.clock = ClockJump()
+        self.clock = ClockJump(back_tolerance=JUMP_BACK_TOLERANCE)
 
     def observe(self, now: float) -> float:
         """

@@ -320,9 +320,15 @@ def test_the_remote_killed_while_tracking_the_plant_brakes_and_a_restart_tracks_
             assert t[b] <= killed + timeout + 0.01, (killed, t[b])     # + the last in flight
             braked = slice(b, None)
             assert t[-1] - t[b] > 0.9
-            step_change = 0.2 * np.abs(np.diff(v[b:], axis=0))
+            # The published effort is the last plant step's brake, -D v at that step's start:
+            # off -D v(end of tick) by D times v's change over one 0.1 ms step, a tenth of its
+            # change over the 1 ms tick. A tenth of the tick's change alone fails where v turns
+            # within the tick (the joints are coupled), so the change of the tick before or
+            # after, whichever is larger, bounds it, with a factor 2 of margin.
+            change = np.abs(np.diff(v[b:], axis=0))            # change into each state b+1..
+            around = np.maximum(change, np.vstack([change[1:], change[-1:]]))
             assert np.all(np.abs(effort[b + 1:] + damping * v[b + 1:])
-                          <= damping * step_change + 1e-12)
+                          <= damping * 0.2 * around + 1e-12)
             energy = np.array([0.5 * vi @ model.mass(qi) @ vi for qi, vi in zip(q, v)])
             bound = energy[b] * np.exp(-2.0 * mu * (t[braked] - t[b]))
             assert np.all(energy[braked] <= bound * (1 + 1e-9) + 1e-15), \
