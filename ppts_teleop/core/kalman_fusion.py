@@ -67,6 +67,8 @@ _COUNTERS = ('accepted', 'reordered', 'dropped_nonfinite', 'dropped_out_of_order
 Vector = npt.NDArray[np.float64]
 # (t before, x, P) of the filter before a sample was fused
 _Snapshot = Tuple[float, Vector, Vector]
+# (stamp, side, z, snapshot) of a fused sample; snapshot None: the sample started the filter
+_Entry = Tuple[float, str, Vector, Optional[_Snapshot]]
 
 
 def _vec3(name: str, value: Any) -> Tuple[float, ...]:
@@ -146,7 +148,7 @@ class HandFusion:
         self._t: Optional[float] = None
         self._last: Dict[str, Optional[float]] = dict.fromkeys(SIDES)
         self._innovation: Dict[str, Optional[Tuple[float, Vector]]] = dict.fromkeys(SIDES)
-        self._history: Deque[Tuple[float, str, Vector, _Snapshot]] = deque()
+        self._history: Deque[_Entry] = deque()
 
     # ----------------------------------------------------------------------------- model
     @staticmethod
@@ -205,8 +207,7 @@ class HandFusion:
             if self._t is not None:
                 self.restarts += 1
             self._history.clear()
-            self._start(stamp, self._corrected(side, z))
-            self._commit(side, stamp, z, replay=False, history_entry=None)
+            self._restart_at(side, stamp, z)
             counts['accepted'] += 1
             return True
         if stamp < self._t:
@@ -220,6 +221,12 @@ class HandFusion:
         counts['accepted'] += 1
         self._prune()
         return True
+
+    def _restart_at(self, side: str, stamp: float, z: Vector) -> None:
+        """Start the filter at this sample, kept in the history so that an older one can rewind."""
+        self._start(stamp, self._corrected(side, z))
+        self._history.append((stamp, side, z, None))
+        self._last[side] = max(stamp, self._last[side] or -math.inf)
 
     def _corrected(self, side: str, z: Vector) -> Vector:
         half = 0.5 * self._relative
@@ -273,21 +280,29 @@ class HandFusion:
 
     def _can_rewind(self, stamp: float) -> bool:
         """Tell whether the snapshot before the first sample later than ``stamp`` is kept."""
-        for entry_stamp, _, _, (t_before, _, _) in self._history:
+        for entry_stamp, _, _, snapshot in self._history:
             if entry_stamp > stamp:
-                return t_before <= stamp
+                return snapshot is None or snapshot[0] <= stamp
         return False
 
     def _rewind_and_insert(self, side: str, stamp: float, z: Vector) -> None:
-        """Restore the snapshot before the first later sample, fuse ``z``, replay the rest."""
+        """
+        Restore the snapshot before the first later sample, fuse ``z``, replay the rest.
+
+        Older than the sample that started the filter (the other hand's first samples at
+        start-up): the filter starts again at ``z`` and that sample is replayed too.
+        """
         later = []
         while self._history and self._history[-1][0] > stamp:
             later.append(self._history.pop())
         later.reverse()
-        t, x, P = later[0][3]
-        self._t, self._kf.x, self._kf.P = t, x, P
-        self._fuse(side, stamp, z, learn=True)
-        self._last[side] = max(stamp, self._last[side] or -math.inf)
+        snapshot = later[0][3]
+        if snapshot is None:
+            self._restart_at(side, stamp, z)
+        else:
+            self._t, self._kf.x, self._kf.P = snapshot
+            self._fuse(side, stamp, z, learn=True)
+            self._last[side] = max(stamp, self._last[side] or -math.inf)
         for entry_stamp, entry_side, entry_z, _ in later:
             self._fuse(entry_side, entry_stamp, entry_z, learn=False)
 

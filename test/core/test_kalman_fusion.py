@@ -86,6 +86,35 @@ def test_late_samples_within_window_are_fused_in_order():
     assert np.allclose(a[0], b[0], atol=1e-9) and np.allclose(a[1], b[1], atol=1e-7)
 
 
+def test_other_hands_first_samples_older_than_the_start_are_fused():
+    # Start-up as measured on the master: both devices already stream (200 Hz, phases 0.27 ms
+    # apart) and their first samples are taken in receive order with a transport jitter of up
+    # to 2 ms, so the right hand's first sample can start the filter before older left samples
+    # arrive. Those are within the reorder window and must be fused in stamp order, not dropped.
+    left, right = _hands()
+    rng = np.random.default_rng(8)
+    samples = [('left', 10.0 + k * DT) for k in range(200)]
+    samples += [('right', 10.00027 + k * DT) for k in range(200)]
+    arrival = [t + rng.uniform(0.0, 0.002) for _, t in samples]
+    arrival[0] = 10.0023                                # the very first left sample is late
+    order = sorted(range(len(samples)), key=arrival.__getitem__)
+    assert samples[order[0]][0] == 'right' and samples[order[1]][0] == 'left'
+    config = FusionConfig(estimate_relative_offset=False)
+    late, in_order = HandFusion(config), HandFusion(config)
+    for k in order:
+        side, t = samples[k]
+        late.add(side, t, (left if side == 'left' else right).sample(t))
+    for side, t in sorted(samples, key=lambda s: s[1]):
+        in_order.add(side, t, (left if side == 'left' else right).sample(t))
+    for side in ('left', 'right'):
+        assert late.counters[side]['accepted'] == 200
+        assert late.counters[side]['dropped_out_of_order'] == 0
+    assert late.counters['left']['reordered'] >= 1 and late.restarts == 0
+    assert late.last_stamp('left') == in_order.last_stamp('left')
+    a, b = in_order.state_at(11.0), late.state_at(11.0)
+    assert np.allclose(a[0], b[0], atol=1e-9) and np.allclose(a[1], b[1], atol=1e-7)
+
+
 def test_out_of_order_and_nonfinite_dropped_and_counted():
     fusion = HandFusion(FusionConfig(reorder_window=0.01))
     assert fusion.add('left', 1.0, [0.0, 0.0, 0.0])
