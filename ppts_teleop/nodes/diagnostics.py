@@ -64,6 +64,8 @@ class FrequencyStatus:
 
     ``count()`` returns the running count of events; without it, call :meth:`tick` per event.
     No event in the window is an ERROR when min_hz > 0; too low or too high a rate a WARN.
+    Until the first event the window is the last update period only, so a stream that starts
+    late (a publisher discovered seconds after start-up) is judged on the time it streamed.
     """
 
     def __init__(self, name: str, min_hz: float, max_hz: float,
@@ -84,8 +86,11 @@ class FrequencyStatus:
     def rate(self, now: float) -> Tuple[float, int, float]:
         """Record the count at ``now`` (s); return (Hz, events, seconds) over the window."""
         count = int(self._count())
-        self._history.append((now, count))
-        t0, c0 = self._history[0]
+        history = self._history
+        history.append((now, count))
+        while len(history) > 2 and history[1][1] == 0:
+            history.popleft()   # before the first event, the window starts at the last update
+        t0, c0 = history[0]     # that saw none (a stream that starts late is not "too low")
         span = now - t0
         events = count - c0
         return (events / span if span > 0.0 else float('nan')), events, span

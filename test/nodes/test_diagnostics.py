@@ -31,6 +31,21 @@ def test_frequency_status_judges_the_rate_over_its_window():
     assert _run(freq, 13.0).message == 'frequency too low'
 
 
+def test_frequency_status_of_a_stream_that_starts_late():
+    """Silent updates before the first event do not stretch the window: 200 Hz reads 200 Hz."""
+    count = [0]
+    freq = FrequencyStatus('rate', 150.0, 250.0, count=lambda: count[0], window=5)
+    _run(freq, 0.0)
+    for t in (1.0, 2.0):
+        assert _run(freq, t).message == 'no events recorded'
+    for t in (3.0, 4.0):
+        count[0] += 200
+        stat = _run(freq, t)
+        assert stat.level == OK[0], stat.message
+    assert dict(stat.values)['actual frequency (Hz)'] == '200.0'
+    assert dict(stat.values)['events in window'] == '400'
+
+
 def test_frequency_status_counts_ticks_and_allows_a_zero_minimum():
     """Without a counter, tick() counts; min 0 means silence is fine (event-driven inputs)."""
     freq = FrequencyStatus('commands', 0.0, 10.0)
