@@ -137,6 +137,56 @@ def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
 
 
 @pytest.mark.ros
+def test_other_hands_older_first_sample_is_fused_not_dropped():
+    """A right sample starts the fusion, then a left one 0.3 ms older arrives: both fused."""
+    with Probe() as probe, NodeProcess('master', params_file=config('master.yaml')) as master:
+        diags = probe.subscribe('/diagnostics', DiagnosticArray)
+        pubs = {side: probe.publisher(f'haptic/{side}/pose', PoseStamped, sensor=True)
+                for side in ('left', 'right')}
+        assert wait_for(lambda: all(p.get_subscription_count() for p in pubs.values()),
+                        20.0), master.output()
+        t0 = probe.node.get_clock().now().nanoseconds
+        n = 20
+
+        def publish(side, ns):
+            msg = PoseStamped()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            msg.pose.position.x = RADIUS
+            msg.pose.orientation.w = 1.0
+            pubs[side].publish(msg)
+
+        # until the master's readers have matched: old right samples (10 s before t0; one
+        # still in flight later is dropped as the right's, not the left's), then the sequence
+        # restarts the fusion (a gap > hand_timeout) at its first sample, a right one
+        warm = [t0 - 10_000_000_000]
+
+        def matched():
+            warm[0] += 1_000_000
+            publish('right', warm[0])
+            return int(master_diagnostics(diags)[1].get('accepted_right', 0)) > 0
+        assert wait_for(matched, 20.0), master.output()
+        warmed = int(master_diagnostics(diags)[1]['accepted_right'])
+        # received in this order (one writer after the other): right first, its stamp later
+        sent = [('right', t0 + 300_000)] + [('left', t0 + k * 5_000_000) for k in range(n)]
+        sent += [('right', t0 + 300_000 + k * 5_000_000) for k in range(1, n)]
+        sent = sent[:2] + sorted(sent[2:], key=lambda item: item[1])
+        for side, ns in sent:
+            publish(side, ns)
+
+        def handled():
+            values = master_diagnostics(diags)[1]
+            return (int(values.get('accepted_right', 0)) >= warmed + n and int(values.get(
+                'accepted_left', 0)) + int(values.get('dropped_out_of_order_left', 0)) >= n)
+        assert wait_for(handled, 20.0), (master_diagnostics(diags), master.output())
+        values = master_diagnostics(diags)[1]
+        assert values['dropped_out_of_order_left'] == '0', values
+        assert values['accepted_left'] == str(n) and int(values['reordered_left']) >= 1
+        assert values['restarts'] == '1'
+        code = master.interrupt()
+    assert code == 0
+
+
+@pytest.mark.ros
 @pytest.mark.parametrize('params, reason', [
     ({'rate': 0.0}, 'rate must be > 0'),
     ({'rate': -100.0}, 'rate'),
