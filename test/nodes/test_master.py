@@ -75,11 +75,17 @@ class Hands:
         self._thread.join(2.0)
 
 
+# s: the test's own hands are a Python thread beside the probe's spin thread; a 0.25 s stall of
+# that thread on a loaded machine dropped both hands at once (a stress run). 1 s of silence is
+# what the test makes on purpose; a stall that long is not.
+HAND_TIMEOUT = 1.0
+
+
 @pytest.mark.ros
 @pytest.mark.slow
 def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
     with Probe() as probe, NodeProcess('master', params_file=config('master.yaml'),
-                                       params={'hand_timeout': 0.25}) as master:
+                                       params={'hand_timeout': HAND_TIMEOUT}) as master:
         poses = probe.subscribe('master/command_pose', PoseStamped)
         twists = probe.subscribe('master/command_twist', TwistStamped)
         diags = probe.subscribe('/diagnostics', DiagnosticArray)
@@ -99,8 +105,10 @@ def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
 
         # the right hand goes silent: the master keeps commanding on the left one
         hands.sides = ('left',)
-        assert master.wait_output('right hand silent', 20.0), master.output()
-        assert 'carrying on with left' in master.output()
+        mark = len(master.output())     # what the master says from now on
+        assert wait_for(lambda: 'right hand silent' in master.output()[mark:], 20.0), \
+            master.output()
+        assert 'carrying on with left' in master.output()[mark:], master.output()
         before = probe.count('master/command_pose')
         assert probe.wait_count('master/command_pose', before + 80, 20.0) >= before + 80
         hands.value = (math.nan, 0.0)                             # bad samples, survived
@@ -117,8 +125,10 @@ def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
         assert values['active_hands'] == 'left' and level == DiagnosticStatus.WARN
 
         hands.sides = ()
+        mark = len(master.output())
         # both silent: after the timeout the commands stop, and it says so
-        assert master.wait_output('both hands silent: not commanding', 20.0), master.output()
+        assert wait_for(lambda: 'both hands silent: not commanding' in master.output()[mark:],
+                        20.0), master.output()
         # Commands already in flight may still arrive; then none for a second (a busy machine
         # can only delay a command, not make one up).
         assert _settled(probe, 'master/command_pose', 0.5, 20.0)

@@ -74,14 +74,20 @@ def test_constant_effort_follows_the_forward_dynamics_and_bad_commands_are_rejec
     assert np.allclose(plant.v, b.velocity, atol=1e-9)
     assert np.linalg.norm(np.asarray(b.velocity) - np.asarray(a.velocity)) > 0.1  # it moved
 
-    # Work-energy: the change of kinetic energy is the work of the applied torque.
-    def kinetic(m):
-        v = np.asarray(m.velocity)
-        return 0.5 * v @ model.mass(np.asarray(m.position)) @ v
-    t = np.array([stamp(m) for m in run])
-    power = np.array([np.dot(TAU, m.velocity) for m in run])
-    work = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
-    assert kinetic(b) - kinetic(a) == pytest.approx(work, rel=2e-3)
+    # Work-energy: the change of kinetic energy is the work of the applied torque, summed over
+    # the plant's own steps from a to b (the states the probe received may have gaps: the
+    # trapezoid over a lost run of them is off by more than the tolerance).
+    def kinetic(q, v):
+        v = np.asarray(v)
+        return 0.5 * v @ model.mass(np.asarray(q)) @ v
+    plant.reset(a.position, a.velocity)
+    power = [float(np.dot(TAU, plant.v))]
+    for _ in range(steps):
+        plant.step(TAU)
+        power.append(float(np.dot(TAU, plant.v)))
+    work = float(np.sum(0.5 * (np.array(power[1:]) + np.array(power[:-1])) * DT))
+    assert kinetic(b.position, b.velocity) - kinetic(a.position, a.velocity) == \
+        pytest.approx(work, rel=2e-3)
 
 
 @pytest.mark.ros
