@@ -183,11 +183,14 @@ def test_relay_and_scara_sim_killed_and_restarted():
             s = wait_summary(summaries, lambda s: s['state'] == 'STALE_FEEDBACK', 10.0)
             assert s['commands_sent'] == sent and s['zero_commands'] == 1, s
             assert list(efforts[-1][1].data) == [0.0, 0.0]
+            # Lockstep again before the restart, so the clock waits for the new process from
+            # its first state on (a start-up stall longer than feedback_timeout would otherwise
+            # make the feedback stale a second time; CI saw 2 entries).
+            world.lockstep = True
             restart = {**SIM, 'initial_position': list(last.position)}
             procs['scara_sim'] = NodeProcess('scara_sim', params_file=config('scara_sim.yaml'),
                                              params=restart)
             assert wait_for(lambda: _stamp_s(list(joints)[-1][1]) > _stamp_s(last), 30.0)
-            world.lockstep = True
             # Feedback is back: control resumes (holding the stale command's pose) before the
             # commands do; the one zero effort was the only command without feedback.
             s = wait_summary(summaries, lambda s: s['state'] == 'STALE_COMMAND', 30.0)
