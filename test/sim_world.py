@@ -45,7 +45,9 @@ class SimWorld:
     With ``lockstep`` the clock advances only once scara_sim has published the state of the
     current step (or LOCKSTEP_WAIT passed), so a descheduled simulator does not fall behind;
     and, with ``follow_remote`` (clear it while the remote is dead), once the remote has done its
-    period of the step. :meth:`close` stops the clock and interrupts the processes still alive.
+    period of the step. :meth:`each_step` and :meth:`play` act in the clock's own thread, at
+    exact simulated times (a test thread's timing follows the load). :meth:`close` stops the
+    clock and interrupts the processes still alive.
     """
 
     def __init__(self, probe, seed=7, topic='delayed/command_pose', stamp_lag=DELAY):
@@ -60,7 +62,10 @@ class SimWorld:
         self.now_ns = 1000 * 10 ** 9
         self.lockstep = True
         self.follow_remote = True
+        self._desired_floor = 0     # periods of a dead remote (follow_new_remote())
         self._jumps = []            # clock jumps (ns) to apply at the next step (jump())
+        self._hooks = []            # callables run at the end of every step (each_step())
+        self.step = 0               # steps of the clock so far
         self._states = probe.messages.get('joint_states') or probe.subscribe(
             'joint_states', JointState, qos=qos_profile_sensor_data)
         self._desired = probe.messages.get('remote/desired_joint_states') or probe.subscribe(
@@ -88,7 +93,6 @@ class SimWorld:
         return msg
 
     def _run(self):
-        step = 0
         next_t = time.monotonic()
         while self._running:
             self.now_ns += STEP_NS
@@ -96,7 +100,8 @@ class SimWorld:
                 jump = self._jumps.pop()
                 self.now_ns += jump
                 self.paused_ns += jump
-            step += 1
+            self.step += 1
+            step = self.step
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = divmod(self.now_ns, 10 ** 9)
             self.clock_pub.publish(clock)
@@ -112,6 +117,9 @@ class SimWorld:
                 pose = self._pending.pop(0)[1]
                 self.pose_pub.publish(pose)
                 self.last_stamp_ns = _stamp_ns(pose)
+            for hook in list(self._hooks):
+                if not hook(self):
+                    self._hooks.remove(hook)
             next_t += WALL_PER_STEP
             time.sleep(max(0.0, next_t - time.monotonic()))
             if self.lockstep:
@@ -122,7 +130,49 @@ class SimWorld:
         """Tell whether scara_sim, and the remote once tracking, have done the current step."""
         states, desired = self._states, self._desired
         return bool(states) and _stamp_ns(states[-1][1]) >= self.now_ns and (
-            not self.follow_remote or not desired or _stamp_ns(desired[-1][1]) >= self.now_ns)
+            not self.follow_remote or len(desired) <= self._desired_floor
+            or _stamp_ns(desired[-1][1]) >= self.now_ns)
+
+    def follow_new_remote(self):
+        """
+        Follow a remote (re)started from now on, from its first period on.
+
+        The clock waits for its periods as soon as it publishes one, not from whenever a test
+        thread sets ``follow_remote`` (a start-up stall, or the test thread descheduled,
+        would let the clock run ahead of the new controller meanwhile).
+        """
+        self._desired_floor = len(self._desired)
+        self.follow_remote = True
+
+    def each_step(self, hook):
+        """
+        Call ``hook(world)`` at the end of every step (after its /clock and poses).
+
+        It runs in the clock's thread, so nothing else is published between two of its
+        publications, and the step it runs in is exact; it is dropped once it returns False.
+        """
+        self._hooks.append(hook)
+
+    def play(self, plan):
+        """
+        Set ``mode`` to each (mode, seconds) of ``plan`` in turn, for that simulated time.
+
+        The last mode stays. Returns a threading.Event that is set once the plan has run.
+        """
+        queue = [(mode, int(round(seconds * 1e9 / STEP_NS))) for mode, seconds in plan]
+        done = threading.Event()
+        left = [0]                  # steps the current mode still lasts
+
+        def hook(world):
+            while left[0] == 0:
+                if not queue:
+                    done.set()
+                    return False
+                world.mode, left[0] = queue.pop(0)
+            left[0] -= 1
+            return True
+        self.each_step(hook)
+        return done
 
     def jump(self, seconds):
         """Set the clock ``seconds`` ahead (< 0: back) at the next step; poses go on."""

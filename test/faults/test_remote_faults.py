@@ -82,11 +82,20 @@ def test_bad_command_poses_and_bad_joint_states_are_dropped_and_counted():
             for msg in bad:
                 world.pose_pub.publish(msg)
             world.run_for(0.05, 10.0)
-            last = world.last_stamp_ns
-            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=last))           # repeated
-            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=last - 5_000_000))  # older
-            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=0))               # zero
-            world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=now + 100 * 10**9))  # future
+            # Sent in the clock's thread, right after one of its steps: no circle pose comes
+            # between the newest one (whose stamp is repeated) and these (from a test thread,
+            # one could, and the repeat would count as out of order instead).
+            injected = threading.Event()
+
+            def bad_stamps(world):
+                last = world.last_stamp_ns
+                for stamp in (last, last - 5_000_000, 0, now + 100 * 10**9):
+                    # repeated, older, zero, future
+                    world.pose_pub.publish(world.pose(0.09, 0.0, stamp_ns=stamp))
+                injected.set()
+                return False
+            world.each_step(bad_stamps)
+            assert injected.wait(10.0)
             s = wait_summary(summaries, lambda s: s['nan_drops'] >= before['nan_drops'] + 3
                              and s['future_stamp_drops'] >= 1, 20.0)
             assert s['nan_drops'] == before['nan_drops'] + 3, s
@@ -233,14 +242,16 @@ def test_the_deadman_holds_the_robot_until_pressed_and_when_released():
         buttons = probe.publisher('haptic/right/buttons', Joy, sensor=True)
         held = {'enable': 0, 'run': True}
 
-        def press():
-            while held['run']:
+        def press(world):
+            # Every 10 ms of simulated time, in the clock's thread: the press is never older
+            # than enable_timeout (0.25 s) however the test's threads are scheduled, so the
+            # one release counted is the test's.
+            if world.step % 10 == 0:
                 msg = Joy(buttons=[held['enable'], 0])
                 msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(world.now_ns, 10**9)
                 buttons.publish(msg)
-                world.run_for(0.01, 5.0)
-        thread = threading.Thread(target=press, daemon=True)
-        thread.start()
+            return held['run']
+        world.each_step(press)
         try:
             s = wait_summary(summaries, lambda s: s.get('deadman_refused', 0) > 50, 60.0)
             assert s.get('deadman_refused', 0) > 50, remote.output()
@@ -262,7 +273,6 @@ def test_the_deadman_holds_the_robot_until_pressed_and_when_released():
             assert remote.interrupt() == 0
         finally:
             held['run'] = False
-            thread.join(5.0)
             world.close(sim, remote)
 
 
@@ -345,9 +355,11 @@ def test_the_remote_killed_while_tracking_the_plant_brakes_and_a_restart_tracks_
             count = len(summaries)
             desired = probe.messages['remote/desired_joint_states']
             seen = len(desired)
+            # In lockstep with the new remote from its first period on: a gap of more than
+            # scara_sim's command_timeout in its commands would count a second timeout.
+            world.follow_new_remote()
             remote = NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE)
             assert wait_for(lambda: len(desired) > seen, 60.0), remote.output()
-            world.follow_remote = True
             assert wait_for(lambda: len(summaries) > count and latest_summary(summaries).get(
                 'samples_after_T', 0) > 500, 90.0), remote.output()
             s = latest_summary(summaries)

@@ -43,11 +43,10 @@ def test_tracks_the_delayed_circle_with_events_and_survives_stale_and_bad_input(
             assert label[:3] == ['t', 'x1d0', 'x1d1'] and len(label) == len(states[-1][1].data)
 
             # 2. NaN and out-of-workspace poses: survived and counted.
-            world.mode = 'nan'
-            world.run_for(0.1, 5.0)
-            world.mode = 'far'
-            world.run_for(0.05, 5.0)
-            world.mode = 'circle'
+            # (Switched by the clock's thread at exact simulated times: 0.1 s without a valid
+            # pose, below command_timeout, however the test thread is scheduled; so the one
+            # stale-command entry counted in 3. is that of mode 'off'.)
+            assert world.play([('nan', 0.1), ('far', 0.05), ('circle', 0.0)]).wait(20.0)
             # The clamped poses are played back after DELAY: let the reference jump there and
             # back (a demanded jump, which may exceed the constraint floors) and settle.
             world.run_for(1.5, 15.0)
