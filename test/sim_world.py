@@ -4,6 +4,7 @@ The remote side's world for tests: a simulated /clock in 1 ms steps and delayed 
 Shared by the remote's node tests and the fault suite (test/faults): the clock advances in
 lockstep with scara_sim and the remote, so what a test sees does not depend on the load.
 """
+from collections import deque
 import json
 import math
 import threading
@@ -33,6 +34,11 @@ LOCKSTEP_WAIT = 1.0    # s: the clock waits (up to this) for the state and perio
 SIM = {'use_sim_time': True}
 REMOTE = {**SIM, 'state_decimation': 1}
 COMMAND_TIMEOUT = 0.25  # s, remote.yaml
+# With follow_relay(): a pose published at t is to be out of the relay by t + its delay + this.
+# Poses are 10 ms apart (+ 0-3 ms jitter), so the remote gets them at most 10 + 3 + 100 ms (+ a
+# step) apart, well below COMMAND_TIMEOUT: a descheduled relay cannot make the command stale,
+# and a relay late by less than the slack costs no wait.
+RELAY_SLACK = 0.1  # s
 
 
 class SimWorld:
@@ -45,9 +51,10 @@ class SimWorld:
     With ``lockstep`` the clock advances only once scara_sim has published the state of the
     current step (or LOCKSTEP_WAIT passed), so a descheduled simulator does not fall behind;
     and, with ``follow_remote`` (clear it while the remote is dead), once the remote has done its
-    period of the step. :meth:`each_step` and :meth:`play` act in the clock's own thread, at
-    exact simulated times (a test thread's timing follows the load). :meth:`close` stops the
-    clock and interrupts the processes still alive.
+    period of the step; after :meth:`follow_relay`, once the relay (master/command_pose ->
+    delayed/command_pose) has released what is due. :meth:`each_step` and :meth:`play` act in
+    the clock's own thread, at exact simulated times (a test thread's timing follows the load).
+    :meth:`close` stops the clock and interrupts the processes still alive.
     """
 
     def __init__(self, probe, seed=7, topic='delayed/command_pose', stamp_lag=DELAY):
@@ -63,6 +70,11 @@ class SimWorld:
         self.lockstep = True
         self.follow_remote = True
         self._desired_floor = 0     # periods of a dead remote (follow_new_remote())
+        self._probe = probe
+        self._relay_wait_ns = None  # follow_relay(): delay + slack (ns)
+        self._relayed = deque()     # (due ns, stamp ns) of the poses the relay is to release
+        self._relay_expect = None   # the stamp of the newest pose due out of the relay
+        self._delayed = None        # what the relay released (delayed/command_pose)
         self._jumps = []            # clock jumps (ns) to apply at the next step (jump())
         self._hooks = []            # callables run at the end of every step (each_step())
         self.step = 0               # steps of the clock so far
@@ -100,6 +112,8 @@ class SimWorld:
                 jump = self._jumps.pop()
                 self.now_ns += jump
                 self.paused_ns += jump
+                self._relayed.clear()     # the relay drops what it holds across a jump
+                self._relay_expect = None
             self.step += 1
             step = self.step
             clock = Clock()
@@ -117,6 +131,8 @@ class SimWorld:
                 pose = self._pending.pop(0)[1]
                 self.pose_pub.publish(pose)
                 self.last_stamp_ns = _stamp_ns(pose)
+                if self._relay_wait_ns is not None:
+                    self._relayed.append((self.now_ns + self._relay_wait_ns, self.last_stamp_ns))
             for hook in list(self._hooks):
                 if not hook(self):
                     self._hooks.remove(hook)
@@ -129,6 +145,12 @@ class SimWorld:
     def _stepped(self):
         """Tell whether scara_sim, and the remote once tracking, have done the current step."""
         states, desired = self._states, self._desired
+        relayed, delayed = self._relayed, self._delayed
+        while relayed and relayed[0][0] <= self.now_ns:
+            self._relay_expect = relayed.popleft()[1]
+        if self._relay_expect is not None and not (
+                delayed and _stamp_ns(delayed[-1][1]) >= self._relay_expect):
+            return False
         return bool(states) and _stamp_ns(states[-1][1]) >= self.now_ns and (
             not self.follow_remote or len(desired) <= self._desired_floor
             or _stamp_ns(desired[-1][1]) >= self.now_ns)
@@ -143,6 +165,21 @@ class SimWorld:
         """
         self._desired_floor = len(self._desired)
         self.follow_remote = True
+
+    def follow_relay(self, delay=DELAY, slack=RELAY_SLACK, timeout=30.0):
+        """
+        From now on, also wait for the relay between ``topic`` and delayed/command_pose.
+
+        A pose published at t is to be released by t + ``delay`` + ``slack`` (RELAY_SLACK).
+        Call it once the relay forwards (it waits for its first output, up to ``timeout``);
+        returns whether it did.
+        """
+        self._delayed = self._probe.messages.get('delayed/command_pose') or \
+            self._probe.subscribe('delayed/command_pose', PoseStamped)
+        if not wait_for(lambda: self._delayed, timeout):
+            return False
+        self._relay_wait_ns = int(round((delay + slack) * 1e9))
+        return True
 
     def each_step(self, hook):
         """

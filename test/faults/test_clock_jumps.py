@@ -107,7 +107,13 @@ def test_time_set_forward_stales_the_command_then_tracking_resumes():
             s = wait_summary(summaries, lambda s: s.get('state') == 'TRACKING'
                              and s.get('samples_after_T', 0) > 500, 120.0)
             assert s.get('state') == 'TRACKING', procs[1].output()
-            before = dict(s)
+            # The relay in the lockstep too (it stays within RELAY_SLACK of its delay): the
+            # one stale command counted below is the jump's, not a descheduled relay's.
+            # (Counted from the second summary after that: the first may be older.)
+            assert world.follow_relay()
+            seen = len(summaries)
+            assert wait_for(lambda: len(summaries) > seen + 1, 30.0)
+            before = latest_summary(summaries)
             sim = node_values(diags, 'scara_sim')
             dropped = float(sim['dropped_time'])
             world.jump(5.0)
