@@ -61,6 +61,11 @@ def test_effort_commands_that_are_not_torques():
         assert sim.interrupt() == 0
 
 
+# m/s: the top speed of the simulated hands (haptic_device.yaml: a 9 cm circle in 4 s, drawn
+# up to 10 % faster)
+HAND_SPEED = 2 * math.pi * 0.09 / 4.0 * 1.1
+
+
 def hand(side):
     """Start the simulated device of ``side`` as the demo does."""
     return NodeProcess('haptic_device', params_file=config('haptic_device.yaml'),
@@ -143,9 +148,16 @@ def test_the_clutch_stops_the_commands_and_reengages_without_a_jump():
             first = poses[held][1].pose.position
             assert [first.x, first.y, first.z] == pytest.approx([last.x, last.y, last.z],
                                                                 abs=1e-12)
-            path = np.array([[m.pose.position.x, m.pose.position.y]
-                             for _, m in list(poses)[held:held + 50]])
-            assert np.abs(np.diff(path, axis=0)).max() < 0.005    # continuous from there on
+            after = [m for _, m in list(poses)[held:held + 50]]
+            path = np.array([[m.pose.position.x, m.pose.position.y] for m in after])
+            stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                               for m in after])
+            # Continuous from there on: between two commands the hand moves at most at its top
+            # speed over their stamps' interval (a command is stamped with its newest fused
+            # sample), plus 3.5 mm of sensor noise and tremor. A master tick late on a busy
+            # machine makes a longer step, not a jump (5 mm flat: a 32 ms late tick).
+            steps = np.abs(np.diff(path, axis=0)).max(axis=1)
+            assert np.all(steps < 0.0035 + HAND_SPEED * np.diff(stamps)), (steps, stamps)
             assert np.ptp(path, axis=0).max() > 0.0               # and moving again
             assert wait_for(lambda: diagnostics_of(diags, 'master').get(
                 'clutch_engagements') == '1', 30.0)
