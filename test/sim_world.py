@@ -143,7 +143,7 @@ class SimWorld:
                 next_t = max(next_t, time.monotonic())
 
     def _stepped(self):
-        """Tell whether scara_sim, and the remote once tracking, have done the current step."""
+        """Tell whether scara_sim, the remote once tracking, and a followed relay are done."""
         states, desired = self._states, self._desired
         relayed, delayed = self._relayed, self._delayed
         while relayed and relayed[0][0] <= self.now_ns:
