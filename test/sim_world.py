@@ -39,6 +39,9 @@ COMMAND_TIMEOUT = 0.25  # s, remote.yaml
 # step) apart, well below COMMAND_TIMEOUT: a descheduled relay cannot make the command stale,
 # and a relay late by less than the slack costs no wait.
 RELAY_SLACK = 0.1  # s
+# A stamp this far past the clock's now is one of the time line before a jump back (the
+# tests jump by seconds; a node never runs ahead of the clock by more than a few steps).
+AHEAD_NS = 1_000_000_000
 
 
 class SimWorld:
@@ -149,11 +152,11 @@ class SimWorld:
         while relayed and relayed[0][0] <= self.now_ns:
             self._relay_expect = relayed.popleft()[1]
         if self._relay_expect is not None and not (
-                delayed and _stamp_ns(delayed[-1][1]) >= self._relay_expect):
+                delayed and _reached(_stamp_ns(delayed[-1][1]), self._relay_expect)):
             return False
-        return bool(states) and _stamp_ns(states[-1][1]) >= self.now_ns and (
+        return bool(states) and _reached(_stamp_ns(states[-1][1]), self.now_ns) and (
             not self.follow_remote or len(desired) <= self._desired_floor
-            or _stamp_ns(desired[-1][1]) >= self.now_ns)
+            or _reached(_stamp_ns(desired[-1][1]), self.now_ns))
 
     def follow_new_remote(self):
         """
@@ -235,6 +238,17 @@ class SimWorld:
         for proc in procs:
             if proc.alive():
                 proc.interrupt()
+
+
+def _reached(stamp_ns, target_ns):
+    """
+    Tell whether a message stamped ``stamp_ns`` shows the step ``target_ns`` done.
+
+    A stamp more than AHEAD past the target belongs to the time line before a jump back: it
+    shows nothing of the new one (before, the clock ran free after a jump back until every node
+    had published on the new line, and a node descheduled then fell behind it).
+    """
+    return 0 <= stamp_ns - target_ns < AHEAD_NS
 
 
 def _stamp_ns(msg):
