@@ -14,8 +14,10 @@ min(now, t_last + prediction_horizon), t_last being the stamp of the newest fuse
 Device frame to master frame: p_master = scale * p_device + master_offset (m), v_master =
 scale * v_device (m/s); the orientation is the identity (the experiment draws positions only).
 
-A hand silent for more than ``hand_timeout`` is dropped (logged once) and the other carries on;
-with both silent the master stops commanding and says so (log and ``/diagnostics`` ERROR).
+A hand silent for more than ``hand_timeout`` is dropped (logged once, counted in
+``hand_dropouts``) and the other carries on; with both silent the master stops commanding and
+says so (log and ``/diagnostics`` ERROR). A hand not heard since the start (or since a clock
+jump reset the fusion) is waiting, not dropped (``waiting_hands``, WARN while no hand is heard).
 NaN/Inf, out-of-order and too-late samples are dropped and counted. ``/diagnostics`` at 1 Hz.
 """
 import functools
@@ -81,7 +83,6 @@ class Master(Node):
         self._twist = TwistStamped()
         self._twist.header.frame_id = self.frame_id
         self._clock = self.get_clock()
-        self.hand_dropouts = 0  # hand-timeout events (a hand silent > hand_timeout, dropped)
         self.timer = self.create_timer(1.0 / config.rate, self.on_tick)
         self.diagnostics = Updater(self, 1.0, hardware_id='master')
         self.diagnostics.add('hand fusion', self.on_diagnostics)
@@ -98,6 +99,11 @@ class Master(Node):
     def commands(self):
         """Commands published so far."""
         return self.loop.commands
+
+    @property
+    def hand_dropouts(self):
+        """Hand-timeout events: a heard hand silent > hand_timeout (core/master_loop.py)."""
+        return self.loop.dropouts
 
     def on_sample(self, side, data):
         """Fuse one serialized hand sample at its header stamp; bad samples are counted."""
@@ -139,7 +145,11 @@ class Master(Node):
     def on_tick(self):
         """Publish the fused command, or stop commanding when both hands are silent."""
         self.take_inputs()
+        resets = self.loop.clock_resets
         command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
+        if self.loop.clock_resets != resets:
+            self.active, self.commanding = (), False  # a reset, not a silence: waiting again
+            self.get_logger().info('clock jump: fusion reset, waiting for the hands')
         if self.loop.active != self.active:
             self._report_hands(self.loop.active)
         if command is None:
@@ -165,7 +175,6 @@ class Master(Node):
         log = self.get_logger()
         for side in SIDES:
             if side in self.active and side not in active:
-                self.hand_dropouts += 1
                 others = list(active)
                 log.warning(f'{side} hand silent for > {self.fusion.config.hand_timeout} s: '
                             f'dropped' + (f', carrying on with {others[0]}' if others else ''))
@@ -180,14 +189,19 @@ class Master(Node):
 
     def on_diagnostics(self, status):
         """Report counts per hand, active hands and the command count."""
-        if not self.active:
+        waiting = self.loop.waiting
+        if not self.active and len(waiting) == len(SIDES):
+            status.summary(WARN, 'waiting for both hands: none heard yet')
+        elif not self.active:
             status.summary(ERROR, 'both hands silent: not commanding')
         elif len(self.active) == 1:
-            status.summary(WARN, f'one hand only: {self.active[0]}')
+            status.summary(WARN, f'one hand only: {self.active[0]}' + (
+                f', waiting for {waiting[0]}' if waiting else ''))
         else:
             status.summary(OK, 'both hands fused')
         stats = self.fusion.stats()
         stats['active_hands'] = ','.join(self.active) or 'none'
+        stats['waiting_hands'] = ','.join(waiting) or 'none'
         stats['commands'] = self.commands
         stats['clock_resets'] = self.loop.clock_resets
         stats.update(self.loop.clock.counts())

@@ -37,3 +37,34 @@ def test_silence_and_a_clock_jump_back():
     assert loop.tick(10.3) is None and loop.active == ()
     assert loop.tick(5.0) is None and loop.clock_resets == 1
     assert loop.fusion.time is None
+
+
+def test_a_hand_never_heard_is_waiting_a_heard_one_silent_is_a_dropout():
+    """Dropouts count active hands gone silent; never-heard hands wait; a reset drops none."""
+    loop = MasterLoop(PARAMS)                          # hand_timeout 0.25 s
+    for k in range(300):                               # 3 s with nothing heard: waiting only
+        assert loop.tick(0.01 * k) is None
+    assert loop.waiting == ('left', 'right') and loop.dropouts == 0
+    for k in range(300, 400):                          # the left hand alone for 1 s
+        loop.on_sample('left', 0.01 * k, (0.0, 0.0, 0.0))
+        assert loop.tick(0.01 * k + 0.005) is not None
+    assert loop.active == ('left',) and loop.waiting == ('right',) and loop.dropouts == 0
+    for k in range(400, 450):                          # then both
+        for side in ('left', 'right'):
+            loop.on_sample(side, 0.01 * k, (0.0, 0.0, 0.0))
+        loop.tick(0.01 * k + 0.005)
+    assert loop.active == ('left', 'right') and loop.waiting == () and loop.dropouts == 0
+    for k in range(450, 500):                          # the right one stops: one dropout
+        loop.on_sample('left', 0.01 * k, (0.0, 0.0, 0.0))
+        loop.tick(0.01 * k + 0.005)
+    assert loop.active == ('left',) and loop.dropouts == 1
+    for k in range(500, 600):                          # and the left one: the second
+        assert loop.tick(0.01 * k + 0.005) is None or k < 525
+    assert loop.active == () and loop.dropouts == 2 and loop.clock_resets == 0
+    for k in range(5):                                 # back, then the clock jumps back
+        loop.on_sample('left', 6.0 + 0.01 * k, (0.0, 0.0, 0.0))
+        loop.tick(6.0 + 0.01 * k + 0.005)
+    assert loop.active == ('left',)
+    assert loop.tick(1.0) is None and loop.clock_resets == 1
+    assert loop.waiting == ('left', 'right') and loop.dropouts == 2   # reset: waiting, not dropped
+    assert loop.tick(1.5) is None and loop.dropouts == 2

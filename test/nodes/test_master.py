@@ -93,6 +93,11 @@ def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
         request.addfinalizer(hands.close)
         assert wait_for(lambda: all(p.get_subscription_count() for p in hands.pubs.values()),
                         20.0), master.output()
+        # matched, nothing sent yet: both hands waiting, not silent and not dropped
+        assert wait_for(lambda: master_diagnostics(diags)[0] is not None, 20.0)
+        level, values = master_diagnostics(diags)
+        assert level == DiagnosticStatus.WARN and values['waiting_hands'] == 'left,right'
+        assert values['hand_dropouts'] == '0' and values['active_hands'] == 'none'
         hands.sides = ('left', 'right')
         assert probe.wait_count('master/command_pose', 50, 10.0) >= 50, master.output()
         # commands follow the circle: radius 9 cm (noise-free input), frame master
@@ -136,7 +141,12 @@ def test_one_hand_carries_on_both_silent_stops_and_nan_is_counted(request):
         time.sleep(1.0)
         assert probe.count('master/command_pose') == stopped
         assert wait_for(lambda: master_diagnostics(diags)[0] == DiagnosticStatus.ERROR, 20.0)
-        assert master_diagnostics(diags)[1]['active_hands'] == 'none'
+        values = master_diagnostics(diags)[1]
+        assert values['active_hands'] == 'none' and values['waiting_hands'] == 'none'
+        # the right hand, then the left one (and the left once more if its NaN run outlasted
+        # the timeout on a busy machine): one count per drop the master logged
+        dropouts = int(values['hand_dropouts'])
+        assert dropouts >= 2 and dropouts == master.output().count(' hand silent for > ')
         # stamps of the commands are the fused samples' times: increasing, never in the future
         stamps = np.array([stamp(m) for _, m in poses])
         assert np.all(np.diff(stamps) >= 0.0)
