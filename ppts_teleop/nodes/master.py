@@ -76,6 +76,7 @@ class Master(Node):
                          for sub, side in zip(self.button_subs, SIDES)]
         self.active = ()
         self.commanding = False
+        self._fused = set()     # hands active at a tick since the start or the last reset
         # Published messages are serialized at publish(): one object of each is reused.
         self._pose = PoseStamped()
         self._pose.header.frame_id = self.frame_id
@@ -149,6 +150,7 @@ class Master(Node):
         command = self.loop.tick(self._clock.now().nanoseconds * 1e-9)
         if self.loop.clock_resets != resets:
             self.active, self.commanding = (), False  # a reset, not a silence: waiting again
+            self._fused.clear()
             self.get_logger().info('clock jump: fusion reset, waiting for the hands')
         if self.loop.active != self.active:
             self._report_hands(self.loop.active)
@@ -179,13 +181,14 @@ class Master(Node):
                 log.warning(f'{side} hand silent for > {self.fusion.config.hand_timeout} s: '
                             f'dropped' + (f', carrying on with {others[0]}' if others else ''))
             elif side not in self.active and side in active and self.commanding:
-                log.info(f'{side} hand back')
+                log.info(f'{side} hand ' + ('back' if side in self._fused else 'first heard'))
         if active and not self.commanding:
             log.info(f'commanding with {" and ".join(active)} hand(s)')
         elif not active and self.commanding:
             log.error('both hands silent: not commanding')
         self.commanding = bool(active)
         self.active = active
+        self._fused.update(active)
 
     def on_diagnostics(self, status):
         """Report counts per hand, active hands and the command count."""
