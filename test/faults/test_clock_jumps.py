@@ -7,14 +7,13 @@ The nodes' own clock jumps, with real processes on simulated time (docs/reliabil
   runs on (it does not wait for the clock to pass its old time); the remote tracks again on the
   new pass. The player's /clock runs free of the 1 kHz loops (its steps follow the machine's
   load), so the constraint is not checked here: what it would count is the load.
-- Back, by the test's /clock (test/sim_world.py, lockstep): set 5 s back under relay -> remote
-  -> scara_sim. The same counts, and the constraint and the barrier at the paper's floor,
-  never violated: the clock waits for every node, so what is checked is the jump's effect.
-- Forward: the test's /clock (test/sim_world.py, lockstep) set 5 s ahead under relay -> remote
-  -> scara_sim: the relay drops what it held, so the command goes stale (the stale policy holds
-  the robot) and tracking resumes on the new commands; the plant does not integrate the 5 s.
+- Forward and back, by the test's /clock (test/sim_world.py, lockstep): set 5 s ahead or
+  back under relay -> remote -> scara_sim. Each node counts the jump; the relay drops what it
+  held, so the command goes stale (the stale policy holds the robot) and tracking resumes on
+  the new commands; the plant neither integrates the 5 s nor waits for them. The clock waits for
+  every node, so the constraint and the barrier are checked here, at the paper's floor.
 
-What is checked is counts and states, on simulated time; nothing depends on how busy the
+What is checked is counts, states and bounds on simulated time; nothing depends on how busy the
 machine is (waits are deadline-bounded waits on conditions).
 """
 from pathlib import Path
@@ -90,7 +89,9 @@ def test_a_bag_loop_sends_every_clock_back_and_the_graph_carries_on():
             _stop(procs)
 
 
-def test_time_set_forward_stales_the_command_then_tracking_resumes():
+@pytest.mark.parametrize('jump', [5.0, -5.0], ids=['forward', 'back'])
+def test_a_clock_jump_stales_the_command_then_tracking_resumes_inside_the_constraint(jump):
+    ahead, behind = ('forward', 'back') if jump > 0 else ('back', 'forward')
     with Probe() as probe:
         summaries = probe.subscribe('remote/summary', String)
         diags = probe.subscribe('/diagnostics', DiagnosticArray)
@@ -110,65 +111,30 @@ def test_time_set_forward_stales_the_command_then_tracking_resumes():
             assert wait_for(lambda: len(summaries) > seen + 1, 30.0)
             before = latest_summary(summaries)
             sim = node_values(diags, 'scara_sim')
-            dropped = float(sim['dropped_time'])
-            world.jump(5.0)
-            after = wait_summary(summaries, lambda s: s['clock_jumps_forward'] == 1
-                                 and s['stamp_clock_jumps'] == 1
-                                 and s['state'] == 'TRACKING'
-                                 and s['samples_after_T'] > before['samples_after_T'] + 500,
-                                 120.0)
-            assert after['clock_jumps_forward'] == 1 and after['state'] == 'TRACKING', after
-            assert after['clock_jumps_back'] == 0 and after['stamp_clock_jumps'] == 1
-            # The relay dropped the 0.5 s it held: longer than command_timeout without a pose.
-            assert after['stale_command_entries'] == before['stale_command_entries'] + 1
-            assert after['constraint_violations'] == 0
-            assert wait_for(lambda: count(diags, 'relay', 'clock_jumps_forward') == 1
-                            and count(diags, 'scara_sim', 'clock_jumps_forward') == 1, 30.0)
-            assert count(diags, 'relay', 'clock_jump_drops') >= 1
-            # The plant did not take the 5 s for a late tick (before: 4.98 s dropped, counted).
-            assert float(node_values(diags, 'scara_sim')['dropped_time']) < dropped + 1.0
-        finally:
-            world.close()
-            _stop(procs)
-
-
-def test_time_set_back_the_graph_carries_on_inside_the_constraint():
-    with Probe() as probe:
-        summaries = probe.subscribe('remote/summary', String)
-        diags = probe.subscribe('/diagnostics', DiagnosticArray)
-        procs = [NodeProcess('scara_sim', params_file=config('scara_sim.yaml'), params=SIM),
-                 NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE),
-                 NodeProcess('relay', params_file=config('relay.yaml'), params=SIM)]
-        world = SimWorld(probe, topic='master/command_pose', stamp_lag=0.0)
-        try:
-            s = wait_summary(summaries, lambda s: s.get('state') == 'TRACKING'
-                             and s.get('samples_after_T', 0) > 500, 120.0)
-            assert s.get('state') == 'TRACKING', procs[1].output()
-            assert world.follow_relay()    # (as in the forward test)
-            seen = len(summaries)
-            assert wait_for(lambda: len(summaries) > seen + 1, 30.0)
-            before = latest_summary(summaries)
-            sim_before = float(node_values(diags, 'scara_sim')['sim_time'])
-            world.jump(-5.0)
-            after = wait_summary(summaries, lambda s: s['clock_jumps_back'] == 1
+            dropped, sim_time = float(sim['dropped_time']), float(sim['sim_time'])
+            world.jump(jump)
+            after = wait_summary(summaries, lambda s: s[f'clock_jumps_{ahead}'] == 1
                                  and s['stamp_clock_jumps'] == 1
                                  and s['state'] == 'TRACKING'
                                  and s['samples_after_T'] > before['samples_after_T'] + 1000,
                                  120.0)
-            assert after['clock_jumps_back'] == 1 and after['state'] == 'TRACKING', after
-            assert after['clock_jumps_forward'] == 0 and after['stamp_clock_jumps'] == 1
+            assert after[f'clock_jumps_{ahead}'] == 1 and after['state'] == 'TRACKING', after
+            assert after[f'clock_jumps_{behind}'] == 0 and after['stamp_clock_jumps'] == 1
             # The relay dropped the 0.5 s it held: longer than command_timeout without a pose.
             assert after['stale_command_entries'] == before['stale_command_entries'] + 1
             # PPTS time ran on across the jump (the funnel did not widen again), and the robot
             # stayed inside it at the paper's floor, with |z1| inside the barrier.
             assert after['constraint_violations'] == 0 and after['barrier_violations'] == 0
             assert after['z1_max_after_T'] <= after['eps_bound'], after
-            assert wait_for(lambda: count(diags, 'relay', 'clock_jumps_back') == 1
-                            and count(diags, 'scara_sim', 'clock_jumps_back') == 1, 30.0)
+            assert wait_for(lambda: count(diags, 'relay', f'clock_jumps_{ahead}') == 1
+                            and count(diags, 'scara_sim', f'clock_jumps_{ahead}') == 1, 30.0)
             assert count(diags, 'relay', 'clock_jump_drops') >= 1
-            # The plant's own time ran on from where it was (it did not wait 5 s for the clock).
+            # The plant's own time ran on from where it was: it neither took the 5 s ahead for a
+            # late tick (before: 4.98 s dropped, counted) nor waited for the clock to pass its
+            # old time after the jump back (before: frozen).
             assert wait_for(lambda: float(node_values(diags, 'scara_sim')['sim_time'])
-                            > sim_before + 1.0, 60.0)
+                            > sim_time + 1.0, 60.0)
+            assert float(node_values(diags, 'scara_sim')['dropped_time']) < dropped + 1.0
         finally:
             world.close()
             _stop(procs)
