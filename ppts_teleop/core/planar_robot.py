@@ -58,13 +58,8 @@ def closed_form(q: npt.ArrayLike, v: npt.ArrayLike) -> Tuple[Vector, Vector, Vec
 def paper_reference(t: float) -> Reference:
     """x1d = [3 sin(2t + pi/2) - 2, 2 sin(2t + pi/2) - 1.2] rad with its first two derivatives."""
     s, c = math.sin(2.0 * t + math.pi / 2), math.cos(2.0 * t + math.pi / 2)
-    return Reference(_AMP * s + _OFFSET, _AMP_D1 * c, _AMP_D2 * s)
-
-
-_AMP = np.array([3.0, 2.0])      # amplitudes of x1d (rad), and of its derivatives below
-_OFFSET = np.array([-2.0, -1.2])
-_AMP_D1 = 2.0 * _AMP
-_AMP_D2 = -4.0 * _AMP
+    return Reference(np.array((3.0 * s - 2.0, 2.0 * s - 1.2)), np.array((6.0 * c, 4.0 * c)),
+                     np.array((-12.0 * s, -8.0 * s)))
 
 
 def paper_x1d(ts: npt.ArrayLike) -> Vector:
