@@ -7,8 +7,6 @@ probe (test/ros_probe.py) is this class plus deadline-bounded waits.
 import threading
 import time
 
-from ppts_teleop.nodes.discovery import use_local_profile
-
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -28,7 +26,6 @@ class BackgroundNode:
     def __init__(self, name, signal_handlers=True):
         self.context = Context()
         options = None if signal_handlers else SignalHandlerOptions.NO
-        use_local_profile()                 # nodes/discovery.py
         rclpy.init(context=self.context, signal_handler_options=options)
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)

@@ -28,7 +28,6 @@ import sys
 import time
 
 from ppts_teleop.core.errors import ConfigError
-from ppts_teleop.nodes.discovery import use_local_profile
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -186,7 +185,6 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
             from ppts_teleop.core.numerics import compiled_default, warm_up
             if compiled_default():
                 warm_up()
-        use_local_profile()     # nodes/discovery.py: match peers at start-up without 1-3 s waits
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         context = rclpy.get_default_context()
         executor = make_executor(kind)
