@@ -46,6 +46,9 @@ __all__ = ['DuplicateStamp', 'FutureStamp', 'ReferenceConfig', 'ReferenceGenerat
 
 
 REBASE_AFTER = 3   # consecutive samples that confirm a jump of the stamps' clock
+GRID_TOLERANCE = 1e-6
+"""Steps: a caller this close to the next grid point is at it (the caller's and this grid's
+float times drift apart by ~1e-14 s a step; 1e-6 of a 1 ms step is 1 ns)."""
 
 
 class DuplicateStamp(DomainError):
@@ -114,7 +117,7 @@ class ReferenceGenerator:
         self._samples: Deque[Tuple[float, np.ndarray]] = deque(maxlen=64)
         self._delays: Deque[float] = deque(maxlen=config.latency_window)
         self.state: Optional[np.ndarray] = None  # 3 x n: rows position, velocity, acceleration
-        self.t: Optional[float] = None           # local time (s) of the state
+        self.t: Optional[float] = None           # local time (s) of the state (first step)
         self.rejected = 0
         self.out_of_order = 0
         self.duplicates = 0
@@ -174,7 +177,6 @@ class ReferenceGenerator:
         if self.state is None:
             self.state = np.zeros((3, self.n))
             self.state[0] = q
-            self.t = float(arrival)
             self.stamp_in_use = float(stamp)
 
     def _rebase(self, stamp: float, arrival: float, q: np.ndarray) -> bool:
@@ -255,13 +257,19 @@ class ReferenceGenerator:
 
         Before the first sample there is no reference: DomainError.
         """
-        if self.state is None or self.t is None:          # (both set by the first sample)
+        if self.state is None:                            # (set by the first sample)
             raise DomainError('no command sample yet: the reference is undefined')
         cfg = self.config
-        if t < self.t or t - self.t > cfg.max_catch_up:
+        if self.t is None:
+            # The first call starts the step grid at the caller's time: on the caller's control
+            # periods, not at the first sample's arrival (on a grid of its own the reference
+            # lagged the caller by up to a period, which a state measured at the call's time,
+            # as in remote_composed, then tracked: ~460 barrier violations in 5 s).
+            self.t = float(t)
+        elif t < self.t or t - self.t > cfg.max_catch_up:
             # Clock jumped back, or the caller was late: drop the backlog, keep the state.
             self.t = t - min(max(t - self.t, 0.0), cfg.max_catch_up)
-        steps = int(math.floor((t - self.t) / cfg.dt + 1e-9))
+        steps = int(math.floor((t - self.t) / cfg.dt + GRID_TOLERANCE))
         for _ in range(steps):
             self.t += cfg.dt
             if self.compiled:

@@ -134,6 +134,30 @@ def test_late_caller_catch_up_is_bounded():
     assert np.all(gen.current().x1d < 0.1)  # only 20 ms were integrated, not 5 s
 
 
+def test_the_reference_is_of_the_callers_period_whenever_the_first_sample_arrived():
+    """
+    Called every period on the caller's own grid (slot += dt, as the composed loop's periods, far
+    from time 0), with the first sample arriving between two periods: the step grid is the
+    caller's, so the reference is of the call's time, never up to a period older.
+
+    (Before, the grid started at the first arrival: t_ref lagged the caller by that phase, up to
+    a whole period; the composed remote compared the plant's state at t with x1d(t_ref) and
+    counted ~460 barrier violations in 5 s.)
+    """
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        gen = ReferenceGenerator(ReferenceConfig(dt=DT))
+        t = 1000.0 + rng.uniform(0.0, 3.0)
+        arrival = round((t + rng.uniform(0.0, DT)) * 1e9) * 1e-9   # a node clock's ns
+        gen.add_sample(arrival - DELAY, arrival, circle_q(0.0))
+        behind = []
+        for _ in range(5000):
+            t += DT
+            gen.step(t)
+            behind.append(t - gen.t)
+        assert max(np.abs(behind)) < 1e-9, (min(behind), max(behind))
+
+
 @pytest.mark.parametrize('kwargs', [{'dt': 0.0}, {'omega': -1.0}, {'omega': 1000.0},
                                     {'v_max': math.nan}, {'lead': -0.1}])
 def test_invalid_config_is_refused(kwargs):

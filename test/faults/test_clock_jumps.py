@@ -8,7 +8,9 @@ The nodes' own clock jumps, with real processes on simulated time (docs/reliabil
   new pass. The player's /clock runs free of the 1 kHz loops (its steps follow the machine's
   load), so the constraint is not checked here: what it would count is the load.
 - Forward and back, by the test's /clock (test/sim_world.py, lockstep): set 5 s ahead or
-  back under relay -> remote -> scara_sim. Each node counts the jump; the relay drops what it
+  back under relay -> remote -> scara_sim, and under relay -> remote_composed (the plant
+  advanced by the remote's own lockstep loop, which starts its grid again). Each node counts
+  the jump; the relay drops what it
   held, so the command goes stale (the stale policy holds the robot) and tracking resumes on
   the new commands; the plant neither integrates the 5 s nor waits for them. The clock waits for
   every node, so the constraint and the barrier are checked here, at the paper's floor.
@@ -89,14 +91,24 @@ def test_a_bag_loop_sends_every_clock_back_and_the_graph_carries_on():
             _stop(procs)
 
 
+def _robot_side(layout):
+    """Start the robot side of ``layout`` ('separate': scara_sim and remote; 'composed')."""
+    if layout == 'composed':
+        return [NodeProcess('remote_composed', params=REMOTE, ros_args=[
+            '--params-file', config('scara_sim.yaml'), '--params-file', config('remote.yaml')])]
+    return [NodeProcess('scara_sim', params_file=config('scara_sim.yaml'), params=SIM),
+            NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE)]
+
+
+@pytest.mark.parametrize('layout', ['separate', 'composed'])
 @pytest.mark.parametrize('jump', [5.0, -5.0], ids=['forward', 'back'])
-def test_a_clock_jump_stales_the_command_then_tracking_resumes_inside_the_constraint(jump):
+def test_a_clock_jump_stales_the_command_then_tracking_resumes_inside_the_constraint(
+        jump, layout):
     ahead, behind = ('forward', 'back') if jump > 0 else ('back', 'forward')
     with Probe() as probe:
         summaries = probe.subscribe('remote/summary', String)
         diags = probe.subscribe('/diagnostics', DiagnosticArray)
-        procs = [NodeProcess('scara_sim', params_file=config('scara_sim.yaml'), params=SIM),
-                 NodeProcess('remote', params_file=config('remote.yaml'), params=REMOTE),
+        procs = [*_robot_side(layout),
                  NodeProcess('relay', params_file=config('relay.yaml'), params=SIM)]
         world = SimWorld(probe, topic='master/command_pose', stamp_lag=0.0)
         try:
@@ -126,8 +138,10 @@ def test_a_clock_jump_stales_the_command_then_tracking_resumes_inside_the_constr
             # stayed inside it at the paper's floor, with |z1| inside the barrier.
             assert after['constraint_violations'] == 0 and after['barrier_violations'] == 0
             assert after['z1_max_after_T'] <= after['eps_bound'], after
+            # (Composed, the plant is advanced by the remote's own loop, which counted it.)
+            plant_counts = 'remote' if layout == 'composed' else 'scara_sim'
             assert wait_for(lambda: count(diags, 'relay', f'clock_jumps_{ahead}') == 1
-                            and count(diags, 'scara_sim', f'clock_jumps_{ahead}') == 1, 30.0)
+                            and count(diags, plant_counts, f'clock_jumps_{ahead}') == 1, 30.0)
             assert count(diags, 'relay', 'clock_jump_drops') >= 1
             # The plant's own time ran on from where it was: it neither took the 5 s ahead for a
             # late tick (before: 4.98 s dropped, counted) nor waited for the clock to pass its
