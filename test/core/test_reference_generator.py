@@ -136,6 +136,8 @@ def test_late_caller_catch_up_is_bounded():
 
 def test_the_reference_is_of_the_callers_period_whenever_the_first_sample_arrived():
     """
+    Give the reference of the call's own period, whenever the first sample arrived.
+
     Called every period on the caller's own grid (slot += dt, as the composed loop's periods, far
     from time 0), with the first sample arriving between two periods: the step grid is the
     caller's, so the reference is of the call's time, never up to a period older.
