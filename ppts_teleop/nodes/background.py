@@ -18,7 +18,7 @@ class BackgroundNode:
     """
     A node spinning in a background thread with its own context.
 
-    ``messages[topic]`` collects ``(receive_monotonic_s, msg)`` for each subscription; other
+    ``messages[topic]`` collects ``(receive time s, msg)`` for each subscription; other
     entities can be made on ``.node`` directly. ``signal_handlers=False`` leaves Ctrl-C to the
     caller (rclpy then installs no SIGINT handler).
     """
@@ -40,14 +40,19 @@ class BackgroundNode:
         while self._running and self.context.ok():
             self.executor.spin_once(timeout_sec=0.05)
 
-    def subscribe(self, topic, msg_type, qos=None, sensor=False):
-        """Collect messages of ``topic``; returns the list they are appended to."""
+    def subscribe(self, topic, msg_type, qos=None, sensor=False, stamp=time.monotonic):
+        """
+        Collect messages of ``topic``; returns the list they are appended to.
+
+        Each with its receive time from ``stamp()`` (s): time.monotonic by default, time.time
+        for the clock of the ROS system time (what the nodes' clocks read without sim time).
+        """
         bucket = self.messages.setdefault(topic, [])
         profile = qos_profile_sensor_data if sensor else (qos or 100)
 
         def callback(msg):
             with self._lock:
-                bucket.append((time.monotonic(), msg))
+                bucket.append((stamp(), msg))
 
         self.node.create_subscription(msg_type, topic, callback, profile)
         return bucket

@@ -4,9 +4,10 @@ relay: 0.5 s added latency, never less, order, two types, refused values.
 How much more than the delay a message takes depends on how busy the machine is (a benchmark
 figure, ``make bench``): the tests check only what the mechanism guarantees. The relay releases a
 message once its clock has passed arrival + delay, so the delay the test measures (receive time
-minus send time, both after and before the relay's own two readings) is never below the delay;
-the test's monotonic clock and the relay's ROS (system) clock may differ in rate by NTP slew
-(below 1e-3 over the seconds of a test), hence ``SLEW``.
+minus send time, both after and before the relay's own two readings) is never below the delay,
+when measured on the relay's clock: the ROS system time, CLOCK_REALTIME (``CLOCK``). (The
+monotonic clock is not that clock: while the system clock is being slewed they differ in rate,
+and a stress run measured a release 1.7 ms "early" on it.)
 """
 import threading
 import time
@@ -22,7 +23,8 @@ from ros_probe import Probe
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, String
 
-SLEW = 1e-3  # s, the most the test's and the relay's clocks may drift apart in a test
+CLOCK = time.time   # the relay's clock: ROS system time (CLOCK_REALTIME)
+ROUND = 1e-6        # s: float seconds near 1.8e9 s carry 2.4e-7 s of round-off (relay and test)
 
 
 def _numbered(bucket, warm=('0', '')):
@@ -34,11 +36,11 @@ def _send_and_measure(probe, pubs, make, n, period=0.01):
     """Publish ``n`` messages per publisher at 1/period Hz; return their send times."""
     sent = []
     for k in range(n):
-        t = time.monotonic()
+        t, start = CLOCK(), time.monotonic()
         for pub in pubs:
             pub.publish(make(pub, k))
         sent.append(t)
-        time.sleep(max(0.0, period - (time.monotonic() - t)))
+        time.sleep(max(0.0, period - (time.monotonic() - start)))
     return sent
 
 
@@ -46,8 +48,8 @@ def _send_and_measure(probe, pubs, make, n, period=0.01):
 @pytest.mark.slow
 def test_delays_two_message_types_by_half_a_second_in_order():
     with Probe() as probe, NodeProcess('relay', params_file=config('relay.yaml')) as relay:
-        poses = probe.subscribe('delayed/command_pose', PoseStamped)
-        twists = probe.subscribe('delayed/command_twist', TwistStamped)
+        poses = probe.subscribe('delayed/command_pose', PoseStamped, stamp=CLOCK)
+        twists = probe.subscribe('delayed/command_twist', TwistStamped, stamp=CLOCK)
         delays = probe.subscribe('relay/achieved_delay', Float64)
         pose_pub = probe.publisher('master/command_pose', PoseStamped)
         twist_pub = probe.publisher('master/command_twist', TwistStamped)
@@ -81,8 +83,8 @@ def test_delays_two_message_types_by_half_a_second_in_order():
         seq = [int(m.header.frame_id) - 1 for _, m in bucket]
         assert seq == list(range(n))                           # order kept, nothing lost
         achieved = np.array([t_rx for t_rx, _ in bucket]) - np.array(sent)
-        # measured by the test itself, receive time minus send time: never below 0.5 s
-        assert np.all(achieved >= 0.5 - SLEW), np.percentile(achieved, [0, 50, 99])
+        # measured by the test itself on the relay's clock, receive minus send: never < 0.5 s
+        assert np.all(achieved >= 0.5 - ROUND), np.percentile(achieved, [0, 50, 99])
     # payload untouched
     assert poses[-1][1].pose.position.x == pytest.approx(0.001 * n)
     assert twists[-1][1].twist.linear.y == pytest.approx(-0.001 * n)
@@ -97,7 +99,7 @@ def test_discovers_the_type_and_refuses_a_negative_delay_on_set():
     params = {'input_topics': ['chatter'], 'output_topics': ['chatter_late'], 'types': ['auto'],
               'delay': 0.2}
     with Probe() as probe, NodeProcess('relay', params=params) as relay:
-        late = probe.subscribe('chatter_late', String)
+        late = probe.subscribe('chatter_late', String, stamp=CLOCK)
         pub = probe.publisher('chatter', String)
         assert wait_for(lambda: pub.get_subscription_count() and
                         probe.node.count_publishers('chatter_late'), 20.0), relay.output()
@@ -110,7 +112,7 @@ def test_discovers_the_type_and_refuses_a_negative_delay_on_set():
         assert wait_for(lambda: len(numbered()) >= 50, 30.0), relay.output()
         assert [m.data for _, m in numbered()] == [f'm{k}' for k in range(50)]
         achieved = np.array([t for t, _ in numbered()]) - np.array(sent)
-        assert np.all(achieved >= 0.2 - SLEW), np.percentile(achieved, [0, 50, 99])
+        assert np.all(achieved >= 0.2 - ROUND), np.percentile(achieved, [0, 50, 99])
 
         client = probe.node.create_client(SetParameters, '/relay/set_parameters')
         assert client.wait_for_service(timeout_sec=20.0), relay.output()
