@@ -10,6 +10,8 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
+import time
 import xml.etree.ElementTree as ET
 
 import harness
@@ -94,40 +96,108 @@ def test_link_made_and_removed():
     assert _namespaces() == before
 
 
-def _in(setup, side, args, profile, log):
-    env = {**os.environ, **profile_env(profile)}
-    return subprocess.Popen([*setup.link.exec_prefix(side), sys.executable, *map(str, args)],
-                            env=env, stdout=subprocess.PIPE, stderr=log, text=True)
+class _Peer:
+    """A process in one side's namespace; its output lines are collected as they come."""
+
+    def __init__(self, setup, side, args, profile, name):
+        env = {**os.environ, **profile_env(profile)}
+        self.name = name
+        self.lines = []
+        self.proc = subprocess.Popen(
+            [*setup.link.exec_prefix(side), sys.executable, *map(str, args)], env=env,
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip('\n'))
+
+    def wait_for(self, text, timeout):
+        """Wait until a line contains ``text`` (True) or ``timeout`` s pass (False)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if any(text in line for line in self.lines):
+                return True
+            if self.proc.poll() is not None and not self._reader.is_alive():
+                return False
+            time.sleep(0.05)
+        return False
+
+    def result(self, timeout, stop=False):
+        """Return the JSON of the last line (after SIGTERM if ``stop``)."""
+        if stop and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        self.proc.wait(timeout=timeout)
+        self._reader.join(timeout=5)
+        for line in reversed(self.lines):
+            if line.startswith('{'):
+                return json.loads(line)
+        raise AssertionError(f'{self.name} printed no result:\n' + '\n'.join(self.lines[-20:]))
+
+    def kill(self):
+        """Kill the process if it still runs."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
 
 
-def _stop(proc, timeout=15):
-    proc.send_signal(signal.SIGTERM)
-    out, _ = proc.communicate(timeout=timeout)
-    return json.loads(out.strip().splitlines()[-1])
+def _sockets(setup):
+    """TCP sockets of both sides (who is connected, what waits in a queue), for a failure."""
+    tables = []
+    for side in ('operator', 'robot'):
+        table = subprocess.run([*setup.link.exec_prefix(side), 'ss', '-tanpi'],
+                               capture_output=True, text=True)
+        tables.append(f'--- {side} ---\n{table.stdout}{table.stderr}')
+    return '\n'.join(tables)
 
 
 def _exchange(setup, tmp_path, rogue_profile=None, profiles=None, count=50, timeout=60):
-    """Publish commands on the operator side; listen on the robot side; capture the veth."""
+    """
+    Publish commands on the operator side; listen on the robot side; capture the veth.
+
+    The listener starts first and the others once its participant is up: a TCP client that
+    connects while a listener is still starting can be left unmatched for good (Fast DDS 2.14
+    opens the listening port before the participant's logical ports, docs/deployment.md). The
+    uncertified peer must have been refused at the TLS handshake before it is stopped.
+    """
     pub_profile, sub_profile = profiles or (setup.profile('relay'), setup.profile('remote'))
-    log = open(tmp_path / f'peers_{setup.tls}_{count}.log', 'w')
-    sniff = _in(setup, 'robot', ['-m', 'ppts_teleop.tools.netns', 'sniff',
-                                 setup.link.veth['robot'], 120, MARKER, 'PoseStamped'],
-                setup.profile('remote'), log)
-    procs = [_in(setup, 'operator', [PEER, 'pub', MARKER], pub_profile, log)]
+    peers = []
     try:
-        rogue = None if rogue_profile is None else _in(
-            setup, 'robot', [PEER, 'sub', 10 ** 9, 120], rogue_profile, log)
-        procs.append(rogue)
-        legit = _in(setup, 'robot', [PEER, 'sub', count, timeout], sub_profile, log)
-        out, _ = legit.communicate(timeout=timeout + 30)
-        received = json.loads(out.strip().splitlines()[-1])
-        denied = None if rogue is None else _stop(rogue)
-        return received, denied, _stop(sniff)
+        sniff = _Peer(setup, 'robot', ['-m', 'ppts_teleop.tools.netns', 'sniff',
+                                       setup.link.veth['robot'], 120, MARKER, 'PoseStamped'],
+                      setup.profile('remote'), 'sniffer')
+        peers.append(sniff)
+        legit = _Peer(setup, 'robot', [PEER, 'sub', count, timeout], sub_profile, 'listener')
+        peers.append(legit)
+        assert legit.wait_for('"ready"', 60), 'listener never came up:\n' + '\n'.join(legit.lines)
+        pub = _Peer(setup, 'operator', [PEER, 'pub', MARKER], pub_profile, 'publisher')
+        peers.append(pub)
+        rogue = None if rogue_profile is None else _Peer(
+            setup, 'robot', [PEER, 'sub', 10 ** 9, 120], rogue_profile, 'uncertified')
+        peers.append(rogue)
+        received = legit.result(timeout + 30)
+        if rogue is not None:
+            rogue.wait_for('Handshake failed', 30)
+        report = _sockets(setup) if received['received'] < count else ''
+        denied = None if rogue is None else rogue.result(15, stop=True)
+        seen = sniff.result(15, stop=True)
+        alive = pub.proc.poll() is None
     finally:
-        for proc in [*procs, sniff]:
-            if proc is not None and proc.poll() is None:
-                proc.kill()
-        log.close()
+        for peer in peers:
+            if peer is not None:
+                peer.kill()
+        with open(tmp_path / f'peers_{setup.tls}_{count}.log', 'w') as log:
+            for peer in filter(None, peers):
+                log.write(f'=== {peer.name} (exit {peer.proc.returncode})\n')
+                log.write('\n'.join(peer.lines) + '\n')
+    if report:
+        print(report)
+        for peer in filter(None, peers):
+            print(f'=== {peer.name}', *peer.lines[-15:], sep='\n')
+    assert alive, 'the publisher ended early:\n' + '\n'.join(pub.lines)
+    refused = None if rogue is None else any('Handshake failed' in line for line in rogue.lines)
+    return received, denied, {**seen, 'refused': refused}
 
 
 @needs_netns
@@ -160,6 +230,7 @@ def test_tls_link_hides_commands_and_refuses_a_peer_without_certificate(tmp_path
         received, denied, seen = _exchange(tls, tmp_path, rogue)
     assert received == {'received': 50, 'frame_ids': [MARKER]}
     assert denied == {'received': 0, 'frame_ids': []}
+    assert seen['refused']  # it did try: its handshake failed (the certificate check)
     assert seen['frames'] > 50 and seen['bytes'] > 50 * 60  # the commands did cross the veth
     assert seen['hits'] == {MARKER: 0, 'PoseStamped': 0}
     assert seen['udp_frames'] == 0  # discovery too went through TLS

@@ -3,7 +3,8 @@ A publisher or listener of ``/delayed/command_pose`` for the two-host tests.
 
 ``two_host_peer.py pub FRAME_ID`` publishes PoseStamped at 50 Hz until SIGINT;
 ``two_host_peer.py sub COUNT TIMEOUT`` listens until COUNT messages, TIMEOUT seconds or SIGINT,
-then prints ``{"received": n, "frame_ids": [...]}``. The Fast DDS profile comes from the
+then prints ``{"received": n, "frame_ids": [...]}`` (and ``{"ready": true}`` once it
+listens). The Fast DDS profile comes from the
 environment (FASTRTPS_DEFAULT_PROFILES_FILE).
 """
 import json
@@ -40,6 +41,7 @@ def main(argv):
             count, timeout = int(argv[1]), float(argv[2])
             node.create_subscription(PoseStamped, TOPIC,
                                      lambda m: received.append(m.header.frame_id), 10)
+            print(json.dumps({'ready': True}), flush=True)
             deadline = time.monotonic() + timeout
             while len(received) < count and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.1)
