@@ -89,6 +89,17 @@ class Launched:
         """Tell whether the process still runs."""
         return self.proc.poll() is None
 
+    def wait_logged(self, text, timeout):
+        """Wait until the process's log has ``text`` (True), it ends or ``timeout`` s pass."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if text.encode() in self.log_path.read_bytes():
+                return True
+            if not self.alive():
+                return False
+            time.sleep(0.05)
+        return False
+
 
 class Graph:
     """A set of processes started from one prefix, stopped together."""

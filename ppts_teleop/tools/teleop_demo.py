@@ -82,7 +82,7 @@ def parse_args(argv):
 
 
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
-                remote_ready=None, remote_params=None):
+                remote_ready=None, remote_params=None, robot_ready=None):
     """
     Start recorder, plant, remote, relay, master and both devices; return the recorder.
 
@@ -90,20 +90,29 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
     remote, relay), where the system permits it (else each says so once and runs on). The
     operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
     start-up does not starve the devices. ``remote_params`` override the remote's parameters.
+    ``robot_ready(launched)`` (two hosts) puts the robot's processes first: the recorder and
+    everything else on the operator's side start once it returns (docs/deployment.md, step 4).
     """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
-    recorder = graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
+
+    def start_recorder():
+        return graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
+    recorder = None if robot_ready else start_recorder()
     timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
     if composed:  # joint_states is for tools only there: decimated as controller_state is
-        graph.start('remote_composed', params_files=[config_file('remote.yaml'),
-                                                     config_file('scara_sim.yaml')],
-                    params={**timed, 'observation_decimation': OBSERVATION_DECIMATION,
-                            **(remote_params or {})})
+        robot = [graph.start('remote_composed', params_files=[config_file('remote.yaml'),
+                                                              config_file('scara_sim.yaml')],
+                             params={**timed, 'observation_decimation': OBSERVATION_DECIMATION,
+                                     **(remote_params or {})})]
     else:
-        graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')], params=timed)
-        graph.start('remote', params_files=[config_file('remote.yaml')],
-                    params={**timed, **(remote_params or {})})
+        robot = [graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')],
+                             params=timed),
+                 graph.start('remote', params_files=[config_file('remote.yaml')],
+                             params={**timed, **(remote_params or {})})]
+    if robot_ready is not None:
+        robot_ready(robot)
+        recorder = start_recorder()
     if remote_ready is not None:
         remote_ready()
     graph.start('relay', params_files=[config_file('relay.yaml')], params=timed)
@@ -117,14 +126,23 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
 class Progress:
     """Listens to ``/remote/summary`` in this process and prints one progress line."""
 
-    def __init__(self, quiet):
+    def __init__(self, quiet, start=True):
+        """Listen from now on, or (``start=False``) from :meth:`start` on."""
+        self.quiet = quiet
+        self.probe = None
+        self.summaries = []
+        if start:
+            self.start()
+
+    def start(self):
+        """Make the listener's node (its DDS participant)."""
         from std_msgs.msg import String
 
         from ppts_teleop.nodes.background import BackgroundNode
 
-        self.quiet = quiet
-        self.probe = BackgroundNode('teleop_demo_progress', signal_handlers=False)
-        self.summaries = self.probe.subscribe('/remote/summary', String, qos=10)
+        if self.probe is None:
+            self.probe = BackgroundNode('teleop_demo_progress', signal_handlers=False)
+            self.summaries = self.probe.subscribe('/remote/summary', String, qos=10)
 
     @property
     def latest(self):
@@ -136,6 +154,7 @@ class Progress:
 
     def wait_remote(self, timeout=30.0):
         """Wait (at most ``timeout`` s) for the remote's first summary."""
+        self.start()
         deadline = time.monotonic() + timeout
         while not self.summaries and time.monotonic() < deadline:
             time.sleep(0.1)
@@ -159,14 +178,16 @@ class Progress:
 
     def close(self):
         """Shut the listener down."""
-        self.probe.close()
+        if self.probe is not None:
+            self.probe.close()
 
 
-def run(args, placement=None):
+def run(args, placement=None, robot_ready=None):
     """
     Run the graph, stop it, write the report; return the process exit status.
 
-    ``placement``: see :class:`Graph` (where and with what environment each process runs).
+    ``placement``: see :class:`Graph` (where and with what environment each process runs);
+    ``robot_ready``: see :func:`start_graph` (the progress listener then starts after it too).
     """
     from pathlib import Path
 
@@ -190,10 +211,10 @@ def run(args, placement=None):
         remote_params = dict(item.split(':=', 1) for item in args.remote_param)
         if args.trigger:
             remote_params['trigger.kind'] = args.trigger
-        progress = Progress(args.quiet)
+        progress = Progress(args.quiet, start=robot_ready is None)
         start_graph(graph, out, args.composed, args.record_joint_states,
                     args.realtime_priority, remote_ready=progress.wait_remote,
-                    remote_params=remote_params)
+                    remote_params=remote_params, robot_ready=robot_ready)
         started = time.monotonic()  # the operator's motion starts now
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)

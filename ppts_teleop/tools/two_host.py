@@ -7,7 +7,8 @@ robot side (remote and scara_sim, or remote_composed) in another, joined by a ve
 (:class:`ppts_teleop.tools.netns.Link`). Fast DDS discovers across it by unicast to initial
 peers, from the profiles in ``config/`` (:mod:`ppts_teleop.tools.fastdds_profiles`): plain UDP,
 or with ``--tls`` TCPv4 with TLS and certificates made for this run
-(:mod:`ppts_teleop.tools.tls_certs`) in a temporary folder, deleted afterwards.
+(:mod:`ppts_teleop.tools.tls_certs`) in a temporary folder, deleted afterwards. The robot's
+processes start first and the operator's once they are up, as on real machines.
 
 The demo's report gets ``hosts: 2`` and a ``link`` entry: the bytes that crossed the veth each
 way (from ``/sys/class/net/<veth>/statistics``) and their rate over the run (wall clock).
@@ -24,6 +25,12 @@ from ppts_teleop.tools.netns import Link, not_permitted
 __all__ = ['run_two_host', 'link_figures', 'TwoHostSetup']
 
 PROGRESS = 'teleop_demo_progress'
+
+# The start-up line each robot process logs once its last node, hence its DDS participant,
+# exists (remote_composed makes the remote last). Until then a TCP client may connect to the
+# process's listening port before its logical ports are open (docs/deployment.md, step 4).
+READY_LINE = {'remote': 'remote: ', 'remote_composed': 'remote: ', 'scara_sim': 'scara_sim: '}
+READY_TIMEOUT = 60.0
 
 
 class TwoHostSetup:
@@ -62,6 +69,14 @@ class TwoHostSetup:
         if self.tls:
             return self.profiles[process if process in PORTS else PROGRESS]
         return self.profiles['udp']
+
+    @staticmethod
+    def robot_ready(launched, timeout=READY_TIMEOUT):
+        """Wait until every robot process in ``launched`` has logged its start-up line."""
+        for proc in launched:
+            if not proc.wait_logged(READY_LINE[proc.name], timeout):
+                print(f'[teleop_demo] {proc.name} did not report ready in {timeout:.0f} s '
+                      f'(log: {proc.log_path}); starting the operator side anyway')
 
     def placement(self, process):
         """Command prefix and environment of ``process`` (see launcher.Graph)."""
@@ -127,7 +142,7 @@ def run_two_host(args, run):
         before = {side: setup.link.counters(side) for side in ('operator', 'robot')}
         started, wall_start = time.monotonic(), time.time()
         try:
-            status = run(args, setup.placement)
+            status = run(args, setup.placement, robot_ready=setup.robot_ready)
         finally:
             seconds = time.monotonic() - started
             after = {side: setup.link.counters(side) for side in ('operator', 'robot')}
