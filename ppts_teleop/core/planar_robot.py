@@ -58,8 +58,8 @@ def closed_form(q: npt.ArrayLike, v: npt.ArrayLike) -> Tuple[Vector, Vector, Vec
 def paper_reference(t: float) -> Reference:
     """x1d = [3 sin(2t + pi/2) - 2, 2 sin(2t + pi/2) - 1.2] rad with its first two derivatives."""
     s, c = math.sin(2.0 * t + math.pi / 2), math.cos(2.0 * t + math.pi / 2)
-    return Reference(np.array((3.0 * s - 2.0, 2.0 * s - 1.2)), np.array((6.0 * c, 4.0 * c)),
-                     np.array((-12.0 * s, -8.0 * s)))
+    v = np.array((3.0 * s - 2.0, 2.0 * s - 1.2, 6.0 * c, 4.0 * c, -12.0 * s, -8.0 * s))
+    return Reference(v[0:2], v[2:4], v[4:6])   # one allocation: the closed loop's hot path
 
 
 def paper_x1d(ts: npt.ArrayLike) -> Vector:

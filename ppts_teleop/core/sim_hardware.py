@@ -87,7 +87,7 @@ class SeededDisturbance:
         return self.amplitude, self.frequency, self.hold, self._noise(k)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class JointReading:
     """
     One joint state: ``t`` (s, caller clock), ``q`` (rad), ``dq`` (rad/s), ``effort`` (N m).
@@ -100,6 +100,22 @@ class JointReading:
     q: np.ndarray
     dq: np.ndarray
     effort: np.ndarray
+
+
+# JointReading built without its dataclass __init__ (read() runs once per control period):
+# object.__new__ and the slot setters, in field order.
+_set_t, _set_q, _set_dq, _set_effort = (JointReading.__dict__[name].__set__
+                                        for name in JointReading.__slots__)
+
+
+def _reading(t: float, q: np.ndarray, dq: np.ndarray, effort: np.ndarray) -> JointReading:
+    """Return JointReading(t, q, dq, effort), the same frozen object its __init__ makes."""
+    reading = object.__new__(JointReading)
+    _set_t(reading, t)
+    _set_q(reading, q)
+    _set_dq(reading, dq)
+    _set_effort(reading, effort)
+    return reading
 
 
 class SimHardware:
@@ -172,12 +188,15 @@ class SimHardware:
             self.stats['commands_rejected'] += 1
             return False
         self.stats['commands_received'] += 1
-        if max(map(abs, values)) > self._limit_min and any(
-                abs(v) > lim for v, lim in zip(values, self._limit_l or ())):
+        saturated = max(map(abs, values)) > self._limit_min and any(
+            abs(v) > lim for v, lim in zip(values, self._limit_l or ()))
+        if saturated:
             self.stats['saturated_commands'] += 1
         if at is None:
             self.pending.clear()
             self._hold(data)
+            if not saturated:   # within the limits: the applied effort is the command itself
+                self._effort_of = self._effort = data
         else:
             self._rebase(at)
             self.pending.append((at, data))
@@ -278,14 +297,25 @@ class SimHardware:
         """Return the joint state as a :class:`JointReading` (arrays are not modified later)."""
         plant = self.plant
         if self.watchdog.braking:
-            return JointReading(self.t, plant.q, plant.v, self.watchdog.effort)
+            return _reading(self.t, plant.q, plant.v, self.watchdog.effort)
         command = self.command
         if command is not self._effort_of:   # clip once per command, not once per read
-            self._effort = command if self._limit is None else np.clip(
-                command, -self._limit, self._limit)
+            self._effort = self._clipped(command)
             self._effort_of = command
-        effort = self._effort
-        return JointReading(self.t, plant.q, plant.v, effort)
+        origin = self.origin
+        return _reading(math.nan if origin is None else origin + plant.t, plant.q, plant.v,
+                        self._effort)
+
+    def _clipped(self, command: np.ndarray) -> np.ndarray:
+        """Return ``command`` clipped to the effort limits (itself when it is within them)."""
+        limits = self._limit_l
+        if limits is None:
+            return command
+        values = command.tolist()
+        if max(map(abs, values)) <= self._limit_min or all(
+                -lim <= c <= lim for c, lim in zip(values, limits)):
+            return command
+        return np.clip(command, -self._limit, self._limit)
 
 
 def check_substeps(period: float, dt: float) -> int:

@@ -69,11 +69,12 @@ class EventTrigger:
             self._sized = True
             self.reset()
         self.samples += 1
+        tau_l = tau.tolist()
         if not self._started:
             fired = [True] * self.n
             self._started = True
         elif self._static:
-            fired = self._fires_scalar(tau.tolist())
+            fired = self._fires_scalar(tau_l)
         else:
             fired_a = self._fires(t, tau)
             if self.refresh_all and fired_a.any():
@@ -81,7 +82,7 @@ class EventTrigger:
             fired = fired_a.tolist()
         if True in fired:
             self.any_events += 1
-            u, tau_l = self.u.tolist(), tau.tolist()
+            u = self.u.tolist()
             counts, event_times = self.counts, self.event_times
             t_event = float(t)
             for j, f in enumerate(fired):
@@ -90,7 +91,8 @@ class EventTrigger:
                     counts[j] += 1
                     event_times[j].append(t_event)
             self.u = np.array(u)
-        self._held(t, tau)
+        if not self._static:   # the plain rule's _held does nothing
+            self._held(t, tau)
         return self.u, np.array(fired)
 
     def _fires_scalar(self, tau: List[float]) -> List[bool]:
