@@ -178,8 +178,8 @@ def _rk4(k: np.ndarray, q1: float, q2: float, v1: float, v2: float, u1: float, u
 
 @kernel
 def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarray, n_steps: int,
-             mode: int, dist: np.ndarray, table: np.ndarray,
-             q_out: np.ndarray) -> Tuple[np.ndarray, float]:
+             mode: int, dist: np.ndarray, table: np.ndarray, q_out: np.ndarray,
+             out: np.ndarray) -> float:
     """
     RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
 
@@ -187,8 +187,9 @@ def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarra
     f (N m) is held over each step at its midpoint tm: mode 0 none; mode 1
     f_j = amp_j sin(freq_j tm) + table[i, j], dist = (amp (2), freq (2), hold),
     i = int(tm / hold + 1e-9) (0 for tm <= 0); mode 2 f = table[step] (evaluated beforehand).
-    q after step i goes to q_out[i] when q_out has rows.  Returns (x, t after) with
-    x = (q1, q2, v1, v2, u1, u2) after the steps, u the clipped command.
+    q after step i goes to q_out[i] when q_out has rows.  Writes out = (q1, q2, v1, v2, u1, u2)
+    after the steps, u the clipped command (filled here: no array is boxed, the Python side
+    allocates it); returns t after.
     """
     k = c[0:17]
     dt = c[19]
@@ -212,19 +213,17 @@ def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarra
         if store:
             q_out[i, 0] = q1
             q_out[i, 1] = q2
-    out = np.empty(6)
     out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
-    return out, t
+    return t
 
 
 @kernel
-def rk4_step2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float,
-              u: np.ndarray) -> Tuple[np.ndarray, float]:
-    """One step of :func:`rk4_run2` without disturbance (the per-step fast path)."""
+def rk4_step2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarray,
+              out: np.ndarray) -> float:
+    """One step of :func:`rk4_run2` without disturbance (the per-step fast path): fills out."""
     dt = c[19]
     u1c = min(max(u[0], -c[17]), c[17])
     u2c = min(max(u[1], -c[18]), c[18])
     q1, q2, v1, v2 = _rk4(c[0:17], q[0], q[1], v[0], v[1], u1c, u2c, dt, 0.5 * dt)
-    out = np.empty(6)
     out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
-    return out, t + dt
+    return t + dt

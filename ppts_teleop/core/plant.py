@@ -121,8 +121,9 @@ class Plant:
         """Plant.run by the rk4_run2 kernel (same arithmetic as the loop in :meth:`run`)."""
         u = np.asarray(u, dtype=float)
         dist = self.disturbance
+        x = np.empty(6)   # the kernels' output: q and v are views of it, never written again
         if dist is None and n_steps == 1 and q_out is None:
-            x, t = rk4_step2(self._c, self.q, self.v, float(self.t), u)
+            t = rk4_step2(self._c, self.q, self.v, float(self.t), u, x)
         else:
             mode, table = 0, self._no_table
             if dist is not None:
@@ -134,8 +135,8 @@ class Plant:
                     d[0], d[1], d[2], d[3], d[4] = amp[0], amp[1], freq[0], freq[1], hold
                 else:
                     mode, table = 2, self._disturbance_table(dist, n_steps)
-            x, t = rk4_run2(self._c, self.q, self.v, float(self.t), u, n_steps, mode,
-                            self._dist, table, self._no_q if q_out is None else q_out)
+            t = rk4_run2(self._c, self.q, self.v, float(self.t), u, n_steps, mode, self._dist,
+                         table, self._no_q if q_out is None else q_out, x)
         self.q = x[0:2]
         self.v = x[2:4]
         self.t = t

@@ -11,7 +11,7 @@ sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 
 from dataclasses import dataclass, field
 import math
-from typing import Any, Callable, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -112,6 +112,14 @@ def _check_constraint(constraint, x1d_at, ts, sub_offsets, q):
     return violations, first, min_margin
 
 
+_RECORDED = ('x1', 'x2', 'e1', 'e2', 'z1', 'tau', 'u', 'fired', 'kc', 'rho', 'sigma')
+
+
+def _row(value: Any, n: int) -> list:
+    """Return the n values that ``record[k] = value`` stores in an (n_steps, n) float record."""
+    return np.broadcast_to(np.asarray(value, dtype=float), (n,)).tolist()
+
+
 def simulate(controller: Controller, plant: Union[Plant, SimHardware],
              reference_fn: Callable[[float], Reference], trigger: Optional[EventTrigger] = None,
              t_end: float = 2.0, dt_control: float = 1e-3,
@@ -156,15 +164,18 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
     notify = getattr(controller, 'applied', None)  # the held command, for a predictor
     all_fired = np.ones(n, dtype=bool)
     state: List[Any] = [0, None]   # control sample k, time of divergence
-    r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u = (rec[k] for k in
-                                                ('x1', 'x2', 'e1', 'e2', 'z1', 'tau', 'u'))
-    r_kc, r_rho, r_sigma = scal['kc'], scal['rho'], scal['sigma']
+    # Records as flat Python lists (n values per sample; scalars one), made arrays after the
+    # run: a list extend costs a third of a numpy row assignment.
+    flat: Dict[str, list] = {k: [] for k in _RECORDED}
+    (r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u, r_fired, r_kc, r_rho,
+     r_sigma) = (flat[k].append if k in scal else flat[k].extend for k in _RECORDED)
+    shape = (n,)
+    ndarray = np.ndarray
     nan = math.nan
     isfinite = math.isfinite
 
     def update(t, measured):
         """Return the held command u: controller and trigger on the (delayed) measured state."""
-        k = state[0]
         now = loop.current
         assert measured is not None and now is not None   # prefill: a reading every period
         ref = reference_fn(t)
@@ -177,21 +188,27 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
             u, fired = tau, all_fired
         if notify is not None:
             notify(u)
-        r_x1[k] = now.q
-        r_x2[k] = now.dq
+        r_x1(now.q.tolist())
+        r_x2(now.dq.tolist())
         e1 = getattr(st, 'e1', None)
-        r_e1[k] = now.q - ref.x1d if e1 is None else e1
+        if e1 is None:
+            e1 = now.q - ref.x1d
+        r_e1(e1.tolist() if type(e1) is ndarray and e1.shape == shape else _row(e1, n))
         e2 = getattr(st, 'e2', None)
-        r_e2[k] = now.dq - ref.dx1d if e2 is None else e2
-        r_z1[k] = getattr(st, 'z1', nan)
-        r_tau[k] = tau
-        r_u[k] = u
-        fired_rec[k] = fired
-        r_kc[k] = getattr(st, 'kc', nan)
-        r_rho[k] = getattr(st, 'rho', nan)
-        r_sigma[k] = getattr(st, 'sigma', nan)
+        if e2 is None:
+            e2 = now.dq - ref.dx1d
+        r_e2(e2.tolist() if type(e2) is ndarray and e2.shape == shape else _row(e2, n))
+        z1 = getattr(st, 'z1', nan)
+        r_z1(z1.tolist() if type(z1) is ndarray and z1.shape == shape else _row(z1, n))
+        r_tau(_row(tau, n) if tau.shape != shape else tau.tolist())
+        r_u(_row(u, n) if u.shape != shape else u.tolist())
+        r_fired(fired.tolist() if type(fired) is ndarray and fired.shape == shape
+                else _row(fired, n))
+        r_kc(getattr(st, 'kc', nan))
+        r_rho(getattr(st, 'rho', nan))
+        r_sigma(getattr(st, 'sigma', nan))
         if on_step is not None:
-            on_step(k, t, st, u)
+            on_step(state[0], t, st, u)
         ul = u.tolist()
         if not (all(map(isfinite, ul)) and isfinite(sum(tau.tolist()))) or max(
                 map(abs, ul)) > torque_abort:
@@ -217,6 +234,11 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
             last = checked = k + 1
             break
     diverged = state[1]
+    columns = {**rec, **scal, 'fired': fired_rec}
+    for name, values in flat.items():
+        out = columns[name]
+        rows = len(values) // (out.size // n_steps)
+        out[:rows] = np.array(values, dtype=out.dtype).reshape(out[:rows].shape)
     violations, first_violation, min_margin = 0, None, math.inf
     if constraint is not None:
         x1d_at = x1d_fn if x1d_fn is not None else (

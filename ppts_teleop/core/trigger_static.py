@@ -56,7 +56,6 @@ class EventTrigger:
         """Forget the held command and the event history."""
         self.u = np.zeros(self.n)
         self._started = False
-        self.counts = np.zeros(self.n, dtype=int)
         self.event_times: List[List[float]] = [[] for _ in range(self.n)]
         self.samples = 0
         self.any_events = 0
@@ -83,17 +82,21 @@ class EventTrigger:
         if True in fired:
             self.any_events += 1
             u = self.u.tolist()
-            counts, event_times = self.counts, self.event_times
+            event_times = self.event_times
             t_event = float(t)
             for j, f in enumerate(fired):
                 if f:
                     u[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
-                    counts[j] += 1
                     event_times[j].append(t_event)
             self.u = np.array(u)
         if not self._static:   # the plain rule's _held does nothing
             self._held(t, tau)
         return self.u, np.array(fired)
+
+    @property
+    def counts(self) -> np.ndarray:
+        """Return the number of events per channel (int array)."""
+        return np.array([len(times) for times in self.event_times], dtype=int)
 
     def _fires_scalar(self, tau: List[float]) -> List[bool]:
         """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); tau (N m)."""
