@@ -111,6 +111,8 @@ class PracticalController:
         if planar2 is not None and self.compiled:
             self._kp = _ck.pack(self, planar2, _H, _R_MAX, _S_MAX)
             self._ks = np.zeros(_ck.N_STATE)
+            # the kernel reads its command history only to predict over a feedback delay
+            self._predicts = bool(self._kp[_ck.P_DELAY] > 0 and self._kp[_ck.P_PREDICT] != 0.0)
         self.reset(0.0)
         if cfg.check_settling_time:
             self.admissible.check_config()
@@ -330,6 +332,8 @@ class PracticalController:
         Call once per step after ``step``; without it the predictor assumes tau was applied.
         """
         if self.compiled:
+            if not self._predicts:   # the history is never read: nothing to correct
+                return
             ks = self._ks
             n = int(ks[_ck.S_HIST_N])
             if n:
