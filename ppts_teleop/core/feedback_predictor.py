@@ -82,7 +82,7 @@ class FeedbackPredictor:
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
         tau = np.asarray(tau, dtype=float)
-        if not all(math.isfinite(x) for x in (*q.tolist(), *v.tolist(), *tau.tolist(), stamp, t)):
+        if not all(map(math.isfinite, (*q.tolist(), *v.tolist(), *tau.tolist(), stamp, t))):
             raise DomainError('non-finite state, torque or time given to the predictor')
         if t - stamp > self.max_age:
             self.horizon_clamped += 1

@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ppts_teleop.core.constraints import BiasTransformation, ExpDecay
-from ppts_teleop.core.reference import Reference
+from ppts_teleop.core.reference import make_reference, Reference
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 
 __all__ = ['M1', 'M2', 'L1', 'L2', 'G', 'planar_model', 'closed_form', 'paper_reference',
@@ -59,7 +59,7 @@ def paper_reference(t: float) -> Reference:
     """x1d = [3 sin(2t + pi/2) - 2, 2 sin(2t + pi/2) - 1.2] rad with its first two derivatives."""
     s, c = math.sin(2.0 * t + math.pi / 2), math.cos(2.0 * t + math.pi / 2)
     v = np.array((3.0 * s - 2.0, 2.0 * s - 1.2, 6.0 * c, 4.0 * c, -12.0 * s, -8.0 * s))
-    return Reference(v[0:2], v[2:4], v[4:6])   # one allocation: the closed loop's hot path
+    return make_reference(v[0:2], v[2:4], v[4:6])   # one allocation (the closed loop's hot path)
 
 
 def paper_x1d(ts: npt.ArrayLike) -> Vector:

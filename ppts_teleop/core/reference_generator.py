@@ -38,7 +38,7 @@ import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
 from ppts_teleop.core.numerics import kernel, use_compiled
-from ppts_teleop.core.reference import Reference
+from ppts_teleop.core.reference import make_reference, Reference
 
 from scipy.linalg import expm
 
@@ -282,7 +282,8 @@ class ReferenceGenerator:
                 np.clip(self.state[1], -cfg.v_max, cfg.v_max, out=self.state[1])
                 np.clip(self.state[2], -cfg.a_max, cfg.a_max, out=self.state[2])
             self.stamp_in_use = stamp
-        return Reference(self.state[0].copy(), self.state[1].copy(), self.state[2].copy())
+        state = self.state.copy()   # one copy; its rows are the Reference's arrays
+        return make_reference(state[0], state[1], state[2])
 
     def current(self) -> Reference:
         """Return the Reference at the last step, not advancing (DomainError before a sample)."""
