@@ -308,14 +308,14 @@ class SimHardware:
 
     def _clipped(self, command: np.ndarray) -> np.ndarray:
         """Return ``command`` clipped to the effort limits (itself when it is within them)."""
-        limits = self._limit_l
-        if limits is None:
+        limit, limits = self._limit, self._limit_l
+        if limit is None or limits is None:
             return command
         values = command.tolist()
         if max(map(abs, values)) <= self._limit_min or all(
                 -lim <= c <= lim for c, lim in zip(values, limits)):
             return command
-        return np.clip(command, -self._limit, self._limit)
+        return np.clip(command, -limit, limit)
 
 
 def check_substeps(period: float, dt: float) -> int:

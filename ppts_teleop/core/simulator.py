@@ -167,8 +167,8 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
     # Records as flat Python lists (n values per sample; scalars one), made arrays after the
     # run: a list extend costs a third of a numpy row assignment.
     flat: Dict[str, list] = {k: [] for k in _RECORDED}
-    (r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u, r_fired, r_kc, r_rho,
-     r_sigma) = (flat[k].append if k in scal else flat[k].extend for k in _RECORDED)
+    r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u, r_fired = (flat[k].extend for k in _RECORDED[:8])
+    r_kc, r_rho, r_sigma = (flat[k].append for k in _RECORDED[8:])
     shape = (n,)
     ndarray = np.ndarray
     nan = math.nan
