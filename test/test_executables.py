@@ -5,6 +5,7 @@ from pathlib import Path
 import time
 
 import harness
+from ppts_teleop.tools.teleop_demo import READY_LINE
 
 import pytest
 
@@ -34,6 +35,10 @@ TOOL_ARGS = {
     'bag_info': lambda tmp: [REPO / 'bags' / 'circle_steady'],
     'bag_reindex': lambda tmp: [harness.make_test_bag(tmp / 'reindex')],
 }
+
+# The graph process whose start-up line (teleop_demo.READY_LINE) each node executable logs.
+READY_OF = {'remote': 'remote', 'remote_composed': 'remote_composed', 'scara_sim': 'scara_sim',
+            'relay': 'relay', 'master': 'master', 'haptic_device': 'haptic_left'}
 
 # How long a SIGINT may take to end a tool, from its mechanism, not from a timing: teleop_demo
 # stops six process groups one after the other (each given the launcher's 10 s before a
@@ -69,6 +74,10 @@ def test_starts_and_exits_zero_on_sigint(exe, tmp_path):
                 lambda: not proc.alive() or node_name in probe.node.get_node_names()
                 or (exe in TOOL_ARGS and proc.output().strip() != ''), timeout=40.0)
             assert up, f'{exe} did not come up:\n{proc.output()}'
+            if exe in READY_OF:   # the line teleop_demo waits for (its default side: left)
+                line = READY_LINE[READY_OF[exe]]
+                assert harness.wait_for(lambda: line in proc.output(), timeout=40.0), \
+                    f'{exe} never logged {line!r}:\n{proc.output()}'
             if exe not in TOOL_ARGS:
                 assert proc.alive(), f'{exe} ended by itself:\n{proc.output()}'
                 time.sleep(1.0)

@@ -92,13 +92,12 @@ class Launched:
     def wait_logged(self, text, timeout):
         """Wait until the process's log has ``text`` (True), it ends or ``timeout`` s pass."""
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+        while True:
             if text.encode() in self.log_path.read_bytes():
                 return True
-            if not self.alive():
+            if not self.alive() or time.monotonic() >= deadline:
                 return False
             time.sleep(0.05)
-        return False
 
 
 class Graph:

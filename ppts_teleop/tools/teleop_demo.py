@@ -36,6 +36,13 @@ OBSERVATION_DECIMATION = 10
 # CPU is measured from this many seconds into the motion (the devices' start-up left out).
 CPU_FROM = 2.0
 
+# The line each node logs at the end of its start-up (its node, hence its DDS participant,
+# exists; remote_composed makes its remote last). The graph waits for it, process by process.
+READY_LINE = {'remote': 'remote: ', 'remote_composed': 'remote: ', 'scara_sim': 'scara_sim: ',
+              'relay': 'delaying ', 'master': 'fusing ', 'haptic_left': 'left hand: ',
+              'haptic_right': 'right hand: '}
+READY_TIMEOUT = 60.0
+
 # Stop order: the operator first, the controller before its plant (no stale-feedback stop at
 # the end), the recorder last, so that it receives everything.
 STOP_ORDER = [['haptic_left', 'haptic_right'], ['master'], ['relay'], ['remote',
@@ -81,24 +88,42 @@ def parse_args(argv):
     return args
 
 
+def wait_ready(launched, timeout=READY_TIMEOUT):
+    """
+    Wait until each process in ``launched`` has logged its start-up line (:data:`READY_LINE`).
+
+    Return the names of those that did not within ``timeout`` s (each is reported; the run
+    goes on). Under load a node's start-up can take longer than a short run.
+    """
+    late = []
+    deadline = time.monotonic() + timeout
+    for proc in launched:
+        if not proc.wait_logged(READY_LINE[proc.name], max(0.0, deadline - time.monotonic())):
+            late.append(proc.name)
+            print(f'[teleop_demo] {proc.name} did not report its start-up in {timeout:.0f} s '
+                  f'(log: {proc.log_path})', file=sys.stderr)
+    return late
+
+
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
-                remote_ready=None, remote_params=None, robot_ready=None):
+                remote_ready=None, remote_params=None, robot_first=False):
     """
     Start recorder, plant, remote, relay, master and both devices; return the recorder.
 
     ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant,
     remote, relay), where the system permits it (else each says so once and runs on). The
     operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
-    start-up does not starve the devices. ``remote_params`` override the remote's parameters.
-    ``robot_ready(launched)`` (two hosts) puts the robot's processes first: the recorder and
-    everything else on the operator's side start once it returns (docs/deployment.md, step 4).
+    start-up does not starve the devices, and this returns once the operator's processes have
+    started up (:func:`wait_ready`). ``remote_params`` override the remote's parameters.
+    ``robot_first`` (two hosts): the robot's processes start up before the recorder and
+    everything else of the operator's side start (docs/deployment.md, step 4).
     """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
 
     def start_recorder():
         return graph.start('recorder', [*topics, '-o', out / 'bag', '-s', 'mcap'],
                            nice=BACKGROUND)
-    recorder = None if robot_ready else start_recorder()
+    recorder = None if robot_first else start_recorder()
     timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
     if composed:  # joint_states is for tools only there: decimated as controller_state is
         robot = [graph.start('remote_composed', params_files=[config_file('remote.yaml'),
@@ -110,16 +135,18 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
                              params=timed),
                  graph.start('remote', params_files=[config_file('remote.yaml')],
                              params={**timed, **(remote_params or {})})]
-    if robot_ready is not None:
-        robot_ready(robot)
+    if robot_first:
+        wait_ready(robot)
         recorder = start_recorder()
     if remote_ready is not None:
         remote_ready()
-    graph.start('relay', params_files=[config_file('relay.yaml')], params=timed)
-    graph.start('master', params_files=[config_file('master.yaml')])
+    operator = [graph.start('relay', params_files=[config_file('relay.yaml')], params=timed),
+                graph.start('master', params_files=[config_file('master.yaml')])]
     for side in ('left', 'right'):
-        graph.start('haptic_device', name=f'haptic_{side}',
-                    params_files=[config_file('haptic_device.yaml')], params={'side': side})
+        operator.append(graph.start('haptic_device', name=f'haptic_{side}',
+                                    params_files=[config_file('haptic_device.yaml')],
+                                    params={'side': side}))
+    wait_ready(operator)
     return recorder
 
 
@@ -182,12 +209,13 @@ class Progress:
             self.probe.close()
 
 
-def run(args, placement=None, robot_ready=None):
+def run(args, placement=None, robot_first=False):
     """
     Run the graph, stop it, write the report; return the process exit status.
 
     ``placement``: see :class:`Graph` (where and with what environment each process runs);
-    ``robot_ready``: see :func:`start_graph` (the progress listener then starts after it too).
+    ``robot_first``: see :func:`start_graph` (the progress listener then starts after the
+    robot's processes too).
     """
     from pathlib import Path
 
@@ -211,11 +239,11 @@ def run(args, placement=None, robot_ready=None):
         remote_params = dict(item.split(':=', 1) for item in args.remote_param)
         if args.trigger:
             remote_params['trigger.kind'] = args.trigger
-        progress = Progress(args.quiet, start=robot_ready is None)
+        progress = Progress(args.quiet, start=not robot_first)
         start_graph(graph, out, args.composed, args.record_joint_states,
                     args.realtime_priority, remote_ready=progress.wait_remote,
-                    remote_params=remote_params, robot_ready=robot_ready)
-        started = time.monotonic()  # the operator's motion starts now
+                    remote_params=remote_params, robot_first=robot_first)
+        started = time.monotonic()  # the operator's side runs from now
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
             progress.show(time.monotonic() - started, args.duration)

@@ -26,12 +26,6 @@ __all__ = ['run_two_host', 'link_figures', 'TwoHostSetup']
 
 PROGRESS = 'teleop_demo_progress'
 
-# The start-up line each robot process logs once its last node, hence its DDS participant,
-# exists (remote_composed makes the remote last). Until then a TCP client may connect to the
-# process's listening port before its logical ports are open (docs/deployment.md, step 4).
-READY_LINE = {'remote': 'remote: ', 'remote_composed': 'remote: ', 'scara_sim': 'scara_sim: '}
-READY_TIMEOUT = 60.0
-
 
 class TwoHostSetup:
     """The namespaces, profiles and certificates of one two-host run; a context manager."""
@@ -69,14 +63,6 @@ class TwoHostSetup:
         if self.tls:
             return self.profiles[process if process in PORTS else PROGRESS]
         return self.profiles['udp']
-
-    @staticmethod
-    def robot_ready(launched, timeout=READY_TIMEOUT):
-        """Wait until every robot process in ``launched`` has logged its start-up line."""
-        for proc in launched:
-            if not proc.wait_logged(READY_LINE[proc.name], timeout):
-                print(f'[teleop_demo] {proc.name} did not report ready in {timeout:.0f} s '
-                      f'(log: {proc.log_path}); starting the operator side anyway')
 
     def placement(self, process):
         """Command prefix and environment of ``process`` (see launcher.Graph)."""
@@ -142,7 +128,7 @@ def run_two_host(args, run):
         before = {side: setup.link.counters(side) for side in ('operator', 'robot')}
         started, wall_start = time.monotonic(), time.time()
         try:
-            status = run(args, setup.placement, robot_ready=setup.robot_ready)
+            status = run(args, setup.placement, robot_first=True)
         finally:
             seconds = time.monotonic() - started
             after = {side: setup.link.counters(side) for side in ('operator', 'robot')}
