@@ -11,7 +11,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 import xml.etree.ElementTree as ET
 
 import harness
@@ -115,14 +114,10 @@ class _Peer:
 
     def wait_for(self, text, timeout):
         """Wait until a line contains ``text`` (True) or ``timeout`` s pass (False)."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if any(text in line for line in self.lines):
-                return True
-            if self.proc.poll() is not None and not self._reader.is_alive():
-                return False
-            time.sleep(0.05)
-        return False
+        def seen():
+            return any(text in line for line in self.lines)
+        harness.wait_for(lambda: seen() or not self._reader.is_alive(), timeout)
+        return seen()
 
     def result(self, timeout, stop=False):
         """Return the JSON of the last line (after SIGTERM if ``stop``)."""

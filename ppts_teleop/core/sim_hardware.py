@@ -18,7 +18,7 @@ the first :meth:`~SimHardware.advance` when not given).
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Deque, Optional, Tuple, TYPE_CHECKING
+from typing import Deque, List, Optional, Tuple, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -188,8 +188,7 @@ class SimHardware:
             self.stats['commands_rejected'] += 1
             return False
         self.stats['commands_received'] += 1
-        saturated = max(map(abs, values)) > self._limit_min and any(
-            abs(v) > lim for v, lim in zip(values, self._limit_l or ()))
+        saturated = self._saturated(values)
         if saturated:
             self.stats['saturated_commands'] += 1
         if at is None:
@@ -302,20 +301,18 @@ class SimHardware:
         if command is not self._effort_of:   # clip once per command, not once per read
             self._effort = self._clipped(command)
             self._effort_of = command
-        origin = self.origin
-        return _reading(math.nan if origin is None else origin + plant.t, plant.q, plant.v,
-                        self._effort)
+        return _reading(self.t, plant.q, plant.v, self._effort)
+
+    def _saturated(self, values: List[float]) -> bool:
+        """Tell whether a command (floats, N m) exceeds an effort limit."""
+        return max(map(abs, values)) > self._limit_min and any(
+            abs(v) > lim for v, lim in zip(values, self._limit_l or ()))
 
     def _clipped(self, command: np.ndarray) -> np.ndarray:
         """Return ``command`` clipped to the effort limits (itself when it is within them)."""
-        limit, limits = self._limit, self._limit_l
-        if limit is None or limits is None:
+        if self._limit is None or not self._saturated(command.tolist()):
             return command
-        values = command.tolist()
-        if max(map(abs, values)) <= self._limit_min or all(
-                -lim <= c <= lim for c, lim in zip(values, limits)):
-            return command
-        return np.clip(command, -limit, limit)
+        return np.clip(command, -self._limit, self._limit)
 
 
 def check_substeps(period: float, dt: float) -> int:

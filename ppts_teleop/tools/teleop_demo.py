@@ -92,17 +92,14 @@ def wait_ready(launched, timeout=READY_TIMEOUT):
     """
     Wait until each process in ``launched`` has logged its start-up line (:data:`READY_LINE`).
 
-    Return the names of those that did not within ``timeout`` s (each is reported; the run
-    goes on). Under load a node's start-up can take longer than a short run.
+    One that has not within ``timeout`` s is named on stderr, and the run goes on. Under load a
+    node's start-up can take longer than a short run.
     """
-    late = []
     deadline = time.monotonic() + timeout
     for proc in launched:
         if not proc.wait_logged(READY_LINE[proc.name], max(0.0, deadline - time.monotonic())):
-            late.append(proc.name)
             print(f'[teleop_demo] {proc.name} did not report its start-up in {timeout:.0f} s '
                   f'(log: {proc.log_path})', file=sys.stderr)
-    return late
 
 
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
