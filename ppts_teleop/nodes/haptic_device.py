@@ -25,6 +25,7 @@ from geometry_msgs.msg import PoseStamped
 
 from ppts_teleop.core.operator import OperatorHand
 from ppts_teleop.core.params.haptic_device import operator_config, SCHEMA
+from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -58,7 +59,7 @@ class HapticDevice(Node):
         self.msg = PoseStamped()
         self.msg.header.frame_id = self.frame_id
         self.msg.pose.orientation.w = 1.0
-        self.timer = self.create_timer(1.0 / config.rate, self.on_tick)
+        self.timer = ClockTimer(self, 1.0 / config.rate, self.on_tick)
         self.diagnostics = Updater(self, 1.0, hardware_id=self.frame_id)
         self.diagnostics.add(f'haptic device {self.side}', self.on_diagnostics)
         self.diagnostics.add_frequency(FrequencyStatus(   # its own output: the timer keeps up
@@ -98,6 +99,7 @@ class HapticDevice(Node):
         status.summary(WARN if silent else OK, 'scripted dropout' if silent else 'streaming')
         status.add('published', self.published)
         status.add('silent_ticks', self.silent_ticks)
+        status.add('timer_undue', self.timer.undue)     # clock_timer.py
         status.add('t_since_start_s', f'{t:.3f}')
 
 

@@ -29,6 +29,7 @@ from ppts_teleop.core.clutch import Clutch
 from ppts_teleop.core.kalman_fusion import SIDES
 from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA
+from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -84,7 +85,7 @@ class Master(Node):
         self._twist = TwistStamped()
         self._twist.header.frame_id = self.frame_id
         self._clock = self.get_clock()
-        self.timer = self.create_timer(1.0 / config.rate, self.on_tick)
+        self.timer = ClockTimer(self, 1.0 / config.rate, self.on_tick)
         self.diagnostics = Updater(self, 1.0, hardware_id='master')
         self.diagnostics.add('hand fusion', self.on_diagnostics)
         counters = self.fusion.counters
@@ -209,6 +210,7 @@ class Master(Node):
         stats['clock_resets'] = self.loop.clock_resets
         stats.update(self.loop.clock.counts())
         stats['hand_dropouts'] = self.hand_dropouts
+        stats['timer_undue'] = self.timer.undue     # clock_timer.py
         stats['clutch'] = 'held' if self.clutch.pressed else 'released'
         stats['clutch_engagements'] = self.clutch.engagements
         for key, value in stats.items():

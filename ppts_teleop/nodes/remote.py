@@ -33,6 +33,7 @@ from ppts_teleop.core.params.remote import SCHEMA
 from ppts_teleop.core.params.scara_sim import SCHEMA as SIM_SCHEMA
 from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
+from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -116,7 +117,7 @@ class Remote(Node):
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
         self._timer_start = self._now()
-        self.timer = self.create_timer(self.loop.dt, self.on_control)
+        self.timer = ClockTimer(self, self.loop.dt, self.on_control)
         self.diagnostics = Updater(self, 1.0, hardware_id='remote')
         self.diagnostics.add('controller', self.on_diagnostics)
         d = p.diagnostics
@@ -303,6 +304,7 @@ class Remote(Node):
         summary['lockstep_late_periods'] = 0 if closed is None else closed.late_periods
         summary['lockstep_dropped_periods'] = 0 if closed is None else closed.dropped_periods
         summary['deadline_misses'] = self.deadlines.misses
+        summary['timer_undue'] = self.timer.undue   # clock_timer.py
         # More than one publisher on an input (a second master or simulator): reported.
         summary['command_publishers'] = self.count_publishers(self.pose_sub.topic_name)
         summary['feedback_publishers'] = 1 if self.state_sub is None else \

@@ -26,6 +26,7 @@ from ppts_teleop.core.params.remote import SCHEMA as REMOTE_SCHEMA
 from ppts_teleop.core.params.scara_sim import SCHEMA
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.sim_hardware import SimHardware
+from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
@@ -70,7 +71,7 @@ class ScaraSim(Node):
         else:
             self.command_sub = self.create_subscription(
                 Float64MultiArray, 'effort_controller/commands', self.on_command, 10)
-            self.timer = self.create_timer(1.0 / p.publish_rate, self.on_tick)
+            self.timer = ClockTimer(self, 1.0 / p.publish_rate, self.on_tick)
         self.diagnostics = Updater(self, 1.0, hardware_id='scara_sim')
         self.diagnostics.add('simulation', self.on_diagnostics)
         if not driven:   # effort commands come on events only: no lower bound
@@ -145,6 +146,7 @@ class ScaraSim(Node):
         values['braking'] = watchdog.braking
         values['command_timeouts'] = watchdog.timeouts
         values['states_published'] = self.states_published
+        values['timer_undue'] = 0 if self.timer is None else self.timer.undue
         values['sim_time'] = self.plant.t
         values['q'] = self.plant.q.tolist()
         values['v'] = self.plant.v.tolist()
