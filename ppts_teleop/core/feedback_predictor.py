@@ -54,13 +54,10 @@ class FeedbackPredictor:
         ceil(span / max_step) explicit-midpoint (RK2) steps of equal length, at least one; the
         controller's delay predictor calls it once per held command (span = max_step = dt).
         """
-        n = max(1, int(math.ceil(span / self.max_step)))
-        h = span / n
-        k = self._k
-        if k is not None:                                  # the compiled path
-            (q1, q2), (v1, v2), (u1, u2) = q.tolist(), v.tolist(), tau.tolist()
-            q1, q2, v1, v2 = midpoint2(k, q1, q2, v1, v2, u1, u2, h, n)
-            return np.array((q1, q2)), np.array((v1, v2))
+        if self._k is not None:                            # the compiled path
+            x = self._integrate2((*q.tolist(), *v.tolist()), tau.tolist(), span)
+            return np.array(x[:2]), np.array(x[2:])
+        n, h = self._steps(span)
         m, d = self._pm, self._pd
         for _ in range(n):
             a1 = pin.aba(m, d, q, v, tau)
@@ -68,6 +65,19 @@ class FeedbackPredictor:
             a2 = pin.aba(m, d, qm, vm, tau)
             q, v = q + h * vm, v + h * a2                  # explicit midpoint (RK2)
         return q, v
+
+    def _steps(self, span: float) -> Tuple[int, float]:
+        """Return the number and the length (s) of the steps over ``span`` (s)."""
+        n = max(1, int(math.ceil(span / self.max_step)))
+        return n, span / n
+
+    def _integrate2(self, x: Tuple[float, ...], tau: Sequence[float],
+                    span: float) -> Tuple[float, float, float, float]:
+        """:meth:`integrate` on floats x = (q1, q2, v1, v2) by the compiled kernel."""
+        n, h = self._steps(span)
+        q1, q2, v1, v2 = x
+        u1, u2 = tau
+        return midpoint2(self._k, q1, q2, v1, v2, u1, u2, h, n)
 
     def predict(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, stamp: float,
                 t: float, commands: Sequence[Tuple[float, npt.ArrayLike]] = ()
@@ -82,7 +92,8 @@ class FeedbackPredictor:
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
         tau = np.asarray(tau, dtype=float)
-        if not all(map(math.isfinite, (*q.tolist(), *v.tolist(), *tau.tolist(), stamp, t))):
+        q_l, v_l = q.tolist(), v.tolist()
+        if not all(map(math.isfinite, (*q_l, *v_l, *tau.tolist(), stamp, t))):
             raise DomainError('non-finite state, torque or time given to the predictor')
         if t - stamp > self.max_age:
             self.horizon_clamped += 1
@@ -94,13 +105,21 @@ class FeedbackPredictor:
             if applied <= start:
                 break
             newer.append((applied, u))
+        spans = []                       # (span s, torque N m) held one after the other
         for applied, u in reversed(newer):
             if applied <= start:
                 continue
             if applied >= t:
                 break
-            q, v = self.integrate(q, v, tau, applied - start)
+            spans.append((applied - start, tau))
             start, tau = applied, np.asarray(u, dtype=float)
         if t > start:
-            q, v = self.integrate(q, v, tau, t - start)
-        return q, v
+            spans.append((t - start, tau))
+        if self._k is None:
+            for span, tau in spans:
+                q, v = self.integrate(q, v, tau, span)
+            return q, v
+        x = (*q_l, *v_l)                 # the compiled path on floats, one array pair at the end
+        for span, tau in spans:
+            x = self._integrate2(x, tau.tolist(), span)
+        return np.array(x[:2]), np.array(x[2:])

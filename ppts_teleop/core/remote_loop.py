@@ -81,6 +81,7 @@ class Tick:
     ``send_zero``: feedback went stale, publish one zero-effort command. ``started``: tracking
     started this period, with ``|z1(0)|`` (rad). ``step``/``u``/``fired``: the controller's output,
     the held command and the joints whose trigger fired (None when no control ran).
+    ``publish``: an effort command is to be sent (some joint's trigger fired).
     ``keepalive``: the held command to re-send (no trigger event), or None.
     """
 
@@ -91,12 +92,8 @@ class Tick:
     step: Optional[ControlStep] = None
     u: Optional[np.ndarray] = None
     fired: Optional[np.ndarray] = None
+    publish: bool = False
     keepalive: Optional[np.ndarray] = None
-
-    @property
-    def publish(self) -> bool:
-        """Tell whether an effort command is to be sent (some joint's trigger fired)."""
-        return self.fired is not None and any(self.fired.tolist())
 
 
 class RemoteLoop:
@@ -303,7 +300,8 @@ class RemoteLoop:
         u, fired = self.trigger.update(t, step.tau)
         self.controller.applied(u)
         tick.step, tick.u, tick.fired = step, u, fired
-        if tick.publish:
+        tick.publish = publish = True in fired.tolist()
+        if publish:
             self.sent.append((now, u.copy()))
             self.stats.commands_sent += 1
             self.trigger_totals += fired
@@ -358,14 +356,16 @@ class RemoteLoop:
         if ts < 0.0:
             return
         h = s - tk
-        x1d = [r + dr * h for r, dr in zip(x1d, dx1d)]  # the reference at s, first order
+        (r1, r2), (dr1, dr2) = x1d, dx1d
         bt = self.controller.bt   # the kc / delta_kc form (PracticalConfig.constraint)
         kc = bt.kc(ts)
-        delta = bt.delta_kc(ts).tolist()
-        e1 = [x - r for x, r in zip(x1.tolist(), x1d)]
-        self.stats.record(ts, e1, [x - dr for x, dr in zip(x2.tolist(), dx1d)],
-                          [e + d for e, d in zip(e1, delta)], kc,            # z1 = e1 + delta_kc
-                          [-kc - d for d in delta], [kc - d for d in delta])  # bounds on e1
+        d1, d2 = bt.delta_kc(ts).tolist()
+        (q1, q2), (v1, v2) = x1.tolist(), x2.tolist()
+        e1 = q1 - (r1 + dr1 * h)   # e1 against the reference at s, first order
+        e2 = q2 - (r2 + dr2 * h)
+        self.stats.record(ts, [e1, e2], [v1 - dr1, v2 - dr2],
+                          [e1 + d1, e2 + d2], kc,                        # z1 = e1 + delta_kc
+                          [-kc - d1, -kc - d2], [kc - d1, kc - d2])      # bounds on e1
 
     def inter_event(self, t: float, fired: Sequence[bool]) -> List[float]:
         """Inter-event times (s) of the joints that fired at ``t`` (NaN for the others)."""

@@ -138,7 +138,17 @@ class Watchdog:
         if send_zero:
             self.zero_commands += 1
         self.state = state
-        control = state in (WatchdogState.TRACKING, WatchdogState.STALE_COMMAND)
-        return WatchdogDecision(state=state, control=control,
-                                hold_reference=state == WatchdogState.STALE_COMMAND,
-                                send_zero=send_zero, resumed=resumed)
+        return _DECISIONS[state, send_zero, resumed]
+
+
+def _decision(state: WatchdogState, send_zero: bool, resumed: bool) -> WatchdogDecision:
+    control = state in (WatchdogState.TRACKING, WatchdogState.STALE_COMMAND)
+    return WatchdogDecision(state=state, control=control,
+                            hold_reference=state == WatchdogState.STALE_COMMAND,
+                            send_zero=send_zero, resumed=resumed)
+
+
+_DECISIONS = {(state, send_zero, resumed): _decision(state, send_zero, resumed)
+              for state in WatchdogState for send_zero in (False, True)
+              for resumed in (False, True)}
+"""Every decision, built once (they are frozen): ``evaluate`` returns one of them."""
