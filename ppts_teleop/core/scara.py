@@ -45,7 +45,7 @@ def _finite_vector(value: npt.ArrayLike, size: int, what: str) -> Vector:
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.size != size:
         raise DomainError(f'{what} must have {size} entries, got {arr.size}')
-    if not np.all(np.isfinite(arr)):
+    if not all(map(math.isfinite, arr.tolist())):
         raise DomainError(f'{what} is not finite: {arr.tolist()}')
     return arr
 
@@ -101,7 +101,7 @@ class WorkspaceMap:
         p = np.asarray(p_master, dtype=float).reshape(-1)
         if p.size not in (2, 3):
             raise DomainError(f'master position must have 2 or 3 entries, got {p.size}')
-        if not np.all(np.isfinite(p)):
+        if not all(map(math.isfinite, p.tolist())):
             raise DomainError(f'master position is not finite: {p.tolist()}')
         return np.asarray(self.offset, dtype=float) + self.scale * self.rotation() @ p[:2]
 
@@ -156,13 +156,17 @@ class Scara:
 
     def oMtool(self, q: npt.ArrayLike) -> Any:
         """Pose (pin.SE3) of the tool frame in the base frame at joint angles ``q`` (rad)."""
+        return pin.SE3(self._tool(q))
+
+    def _tool(self, q: npt.ArrayLike) -> Any:
+        """The tool frame's pose in this model's data after the FK at ``q`` (not a copy)."""
         q = _finite_vector(q, 2, 'joint position')
         pin.framesForwardKinematics(self.model, self.data, q)
-        return pin.SE3(self.data.oMf[self.tool_id])
+        return self.data.oMf[self.tool_id]
 
     def fk(self, q: npt.ArrayLike) -> Vector:
         """Planar tool position (x, y) in m at ``q`` (rad)."""
-        return self.oMtool(q).translation[:2].copy()
+        return self._tool(q).translation[:2].copy()
 
     def fk_many(self, qs: npt.ArrayLike) -> Vector:
         """
