@@ -58,6 +58,14 @@ def _box(values: Sequence[float]) -> Tuple[float, float, float, float]:
     return x_min, x_max, y_min, y_max
 
 
+def _two_finite(x: np.ndarray) -> bool:
+    """Tell whether the flat array ``x`` holds two finite values."""
+    if x.size != 2:
+        return False
+    a, b = x.tolist()
+    return math.isfinite(a) and math.isfinite(b)
+
+
 def safety_config(p: RemoteConfig) -> SafetyConfig:
     """Return the SafetyConfig of the remote's config ``p``."""
     return SafetyConfig(require_enable=bool(p.enable_topic), enable_timeout=p.enable_timeout,
@@ -239,15 +247,13 @@ class RemoteLoop:
         self.observe(now)
         x1 = np.asarray(x1, dtype=float).reshape(-1)
         x2 = np.asarray(x2, dtype=float).reshape(-1)
-        finite = all(map(math.isfinite, x1.tolist() + x2.tolist()))
-        if x1.size != 2 or x2.size != 2 or not finite:
+        if not _two_finite(x1) or not _two_finite(x2):
             self.stats.feedback_rejected += 1
             return False
         self.x1, self.x2 = x1, x2
         self.feedback_stamp = stamp
         effort = None if effort is None else np.asarray(effort, dtype=float).reshape(-1)
-        self.feedback_effort = (effort if effort is not None and effort.size == 2
-                                and all(map(math.isfinite, effort.tolist()))
+        self.feedback_effort = (effort if effort is not None and _two_finite(effort)
                                 else self.trigger.u.copy())
         self.watchdog.feedback(now)
         return True

@@ -7,6 +7,7 @@ and (12) as checked per period.
 """
 from collections import deque
 import math
+from operator import mul
 from typing import Deque, Sequence, Union
 
 import numpy as np
@@ -34,7 +35,7 @@ def _floats(x, n=None):
 
 def _norm(values):
     """Euclidean norm of a list of floats (NaN when one is NaN)."""
-    return math.sqrt(sum([v * v for v in values]))
+    return math.sqrt(sum(map(mul, values, values)))
 
 
 class RunStats:
@@ -67,8 +68,8 @@ class RunStats:
                lower: Floats, upper: Floats) -> None:
         """Check lower < e1 < upper (rad) and |z1| < kc; update the maxima after T (t in s)."""
         e1 = _floats(e1)
-        lower, upper = _floats(lower, len(e1)), _floats(upper, len(e1))
-        for e, lo, up in zip(e1, lower, upper):
+        n = len(e1)
+        for e, lo, up in zip(e1, _floats(lower, n), _floats(upper, n)):
             if e <= lo or e >= up:
                 self.constraint_violations += 1
                 break
@@ -77,9 +78,13 @@ class RunStats:
             self.barrier_violations += 1
         if t >= self.T:
             self.samples_after_T += 1
-            self.z1_max_after_T = max(self.z1_max_after_T, nz1)
-            self.e1_max_after_T = max(self.e1_max_after_T, _norm(e1))
-            self.e2_max_after_T = max(self.e2_max_after_T, _norm(_floats(e2)))
+            if nz1 > self.z1_max_after_T:   # max(kept, new): the kept one on a tie
+                self.z1_max_after_T = nz1
+            ne1, ne2 = _norm(e1), _norm(_floats(e2))
+            if ne1 > self.e1_max_after_T:
+                self.e1_max_after_T = ne1
+            if ne2 > self.e2_max_after_T:
+                self.e2_max_after_T = ne2
 
     @staticmethod
     def percentile(values: Sequence[float], q: float) -> float:
