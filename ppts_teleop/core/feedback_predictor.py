@@ -77,7 +77,9 @@ class FeedbackPredictor:
         n, h = self._steps(span)
         q1, q2, v1, v2 = x
         u1, u2 = tau
-        return midpoint2(self._k, q1, q2, v1, v2, u1, u2, h, n)
+        k = self._k
+        assert k is not None   # (only on the compiled path)
+        return midpoint2(k, q1, q2, v1, v2, u1, u2, h, n)
 
     def predict(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, stamp: float,
                 t: float, commands: Sequence[Tuple[float, npt.ArrayLike]] = ()

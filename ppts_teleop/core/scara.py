@@ -159,7 +159,7 @@ class Scara:
         return pin.SE3(self._tool(q))
 
     def _tool(self, q: npt.ArrayLike) -> Any:
-        """The tool frame's pose in this model's data after the FK at ``q`` (not a copy)."""
+        """Return the tool frame's pose in this model's data after the FK at ``q`` (no copy)."""
         q = _finite_vector(q, 2, 'joint position')
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.tool_id]
