@@ -103,24 +103,23 @@ class Watchdog:
         """
         self.last_command = self.last_feedback = -math.inf
 
-    def _age(self, last: float, t: float) -> float:
-        return math.inf if math.isnan(last) else t - last
-
-    def _confirm(self, what: str, late: bool) -> bool:
-        # Stale only if it was already late at the previous evaluation (module doc).
-        stale = late and (self._suspect[what] or self.state == WatchdogState.WAITING)
-        self._suspect[what] = late
-        return stale
-
     def evaluate(self, t: float) -> WatchdogDecision:
         """Decide what the control step at local time t (s) may do; updates the state."""
-        cfg = self.config
-        cmd_age = self._age(self.last_command, t)
-        fb_age = self._age(self.last_feedback, t)
+        cfg, suspect = self.config, self._suspect
+        last_command, last_feedback = self.last_command, self.last_feedback
         previous = self.state
-        fb_stale = self._confirm('feedback', fb_age > cfg.feedback_timeout)
-        cmd_stale = self._confirm('command', cmd_age > cfg.command_timeout)
-        if previous == WatchdogState.WAITING:
+        waiting = previous == WatchdogState.WAITING
+        # late: older than its timeout (never arrived: infinitely old); stale: late at the
+        # previous evaluation too, or while waiting (module doc)
+        fb_late = (math.inf if math.isnan(last_feedback)
+                   else t - last_feedback) > cfg.feedback_timeout
+        fb_stale = fb_late and (suspect['feedback'] or waiting)
+        suspect['feedback'] = fb_late
+        cmd_late = (math.inf if math.isnan(last_command)
+                    else t - last_command) > cfg.command_timeout
+        cmd_stale = cmd_late and (suspect['command'] or waiting)
+        suspect['command'] = cmd_late
+        if waiting:
             # Tracking starts when both a command and feedback are present and fresh.
             state = WatchdogState.WAITING if fb_stale or cmd_stale else WatchdogState.TRACKING
         elif fb_stale:
