@@ -22,7 +22,7 @@ class ClockTimer:
     """``node.create_timer(period, callback)`` that skips dispatches of an expiry not due."""
 
     def __init__(self, node, period, callback):
-        self.callback = callback
+        self._callback = callback
         self.undue = 0                       # dispatches skipped: the timer was not due
         self.timer = node.create_timer(period, self._on_timer)
         self._period_ns = self.timer.timer_period_ns
@@ -33,8 +33,4 @@ class ClockTimer:
             self.undue += 1
             self.timer.reset()
             return
-        self.callback()
-
-    def cancel(self):
-        """Stop the timer."""
-        self.timer.cancel()
+        self._callback()
