@@ -58,6 +58,9 @@ class Plant:
             self._no_q = np.empty((0, 2))
             self._no_table = np.empty((0, 2))
             self._dist = np.zeros(5)
+            self._spec_of: Any = None       # the disturbance whose table is kept (see
+            self._spec_table = self._no_table   # _sinusoid_noise) and the time it covers (s)
+            self._spec_until = -np.inf
         self.reset(np.zeros(self.nq), np.zeros(self.nq))
 
     def reset(self, q: npt.ArrayLike, v: npt.ArrayLike, t: float = 0.0) -> None:
@@ -127,12 +130,11 @@ class Plant:
         else:
             mode, table = 0, self._no_table
             if dist is not None:
-                spec = getattr(dist, 'sinusoid_noise', None)
-                if spec is not None:
-                    mode = 1
-                    amp, freq, hold, table = spec(self.t + (n_steps + 1) * self.dt)
-                    d = self._dist
-                    d[0], d[1], d[2], d[3], d[4] = amp[0], amp[1], freq[0], freq[1], hold
+                t_end = self.t + (n_steps + 1) * self.dt
+                if dist is self._spec_of and t_end < self._spec_until:
+                    mode, table = 1, self._spec_table   # the table asked for before covers it
+                elif getattr(dist, 'sinusoid_noise', None) is not None:
+                    mode, table = 1, self._sinusoid_noise(dist, t_end)
                 else:
                     mode, table = 2, self._disturbance_table(dist, n_steps)
             t = rk4_run2(self._c, self.q, self.v, float(self.t), u, n_steps, mode, self._dist,
@@ -143,6 +145,21 @@ class Plant:
         self.steps += n_steps
         self.last_u = x[4:6] if self.effort_limit is not None else u
         return self.q, self.v
+
+    def _sinusoid_noise(self, dist, t_end):
+        """
+        Return the noise table of ``dist.sinusoid_noise(t_end)``, its other values in _dist.
+
+        The table is kept for the next calls up to the time its rows cover: while
+        int(t_end / hold + 1e-9) + 1 stays below its length, the disturbance would return the
+        same table (rows are drawn once, in order, never changed).
+        """
+        amp, freq, hold, table = dist.sinusoid_noise(t_end)
+        d = self._dist
+        d[0], d[1], d[2], d[3], d[4] = amp[0], amp[1], freq[0], freq[1], hold
+        self._spec_of, self._spec_table = dist, table
+        self._spec_until = (len(table) - 1.5) * hold
+        return table
 
     def _disturbance_table(self, dist, n_steps):
         """Return f (N m) of a Python disturbance at the next n_steps midpoints (as in run)."""

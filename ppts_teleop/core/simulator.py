@@ -162,13 +162,14 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
     fired_rec = np.zeros((n_steps, n), dtype=bool)
     ts = t0 + dt_control * np.arange(n_steps)
     notify = getattr(controller, 'applied', None)  # the held command, for a predictor
-    all_fired = np.ones(n, dtype=bool)
+    offer = None if trigger is None else trigger.offer   # (u, fired as a list of bools)
+    all_fired = [True] * n
     state: List[Any] = [0, None]   # control sample k, time of divergence
-    # Records as flat Python lists (n values per sample; scalars one), made arrays after the
-    # run: a list extend costs a third of a numpy row assignment.
-    flat: Dict[str, list] = {k: [] for k in _RECORDED}
-    r_x1, r_x2, r_e1, r_e2, r_z1, r_tau, r_u, r_fired = (flat[k].extend for k in _RECORDED[:8])
-    r_kc, r_rho, r_sigma = (flat[k].append for k in _RECORDED[8:])
+    # Records: one flat Python list, per sample the n values of each vector field then the
+    # scalars (_RECORDED order), one extend per sample (a numpy row assignment costs more);
+    # made arrays after the run, field by field.
+    records: List[Any] = []
+    record = records.extend
     shape = (n,)
     ndarray = np.ndarray
     nan = math.nan
@@ -181,36 +182,33 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
         ref = reference_fn(t)
         st = controller.step(t, measured.q, measured.dq, ref)
         tau = np.asarray(st.tau, dtype=float)
-        if trigger is not None:
-            u, fired = trigger.update(t, tau)
+        if offer is not None:
+            u, fired = offer(t, tau)
             u = u.copy()
         else:
             u, fired = tau, all_fired
         if notify is not None:
             notify(u)
-        r_x1(now.q.tolist())
-        r_x2(now.dq.tolist())
         e1 = getattr(st, 'e1', None)
         if e1 is None:
             e1 = now.q - ref.x1d
-        r_e1(e1.tolist() if type(e1) is ndarray and e1.shape == shape else _row(e1, n))
         e2 = getattr(st, 'e2', None)
         if e2 is None:
             e2 = now.dq - ref.dx1d
-        r_e2(e2.tolist() if type(e2) is ndarray and e2.shape == shape else _row(e2, n))
         z1 = getattr(st, 'z1', nan)
-        r_z1(z1.tolist() if type(z1) is ndarray and z1.shape == shape else _row(z1, n))
-        r_tau(_row(tau, n) if tau.shape != shape else tau.tolist())
-        r_u(_row(u, n) if u.shape != shape else u.tolist())
-        r_fired(fired.tolist() if type(fired) is ndarray and fired.shape == shape
-                else _row(fired, n))
-        r_kc(getattr(st, 'kc', nan))
-        r_rho(getattr(st, 'rho', nan))
-        r_sigma(getattr(st, 'sigma', nan))
+        tau_l = tau.tolist()
+        ul = u.tolist()
+        record((*now.q.tolist(), *now.dq.tolist(),
+                *(e1.tolist() if type(e1) is ndarray and e1.shape == shape else _row(e1, n)),
+                *(e2.tolist() if type(e2) is ndarray and e2.shape == shape else _row(e2, n)),
+                *(z1.tolist() if type(z1) is ndarray and z1.shape == shape else _row(z1, n)),
+                *(tau_l if tau.shape == shape else _row(tau, n)),
+                *(ul if u.shape == shape else _row(u, n)),
+                *(fired if len(fired) == n else _row(fired, n)),
+                getattr(st, 'kc', nan), getattr(st, 'rho', nan), getattr(st, 'sigma', nan)))
         if on_step is not None:
             on_step(state[0], t, st, u)
-        ul = u.tolist()
-        if not (all(map(isfinite, ul)) and isfinite(sum(tau.tolist()))) or max(
+        if not (all(map(isfinite, ul)) and isfinite(sum(tau_l))) or max(
                 map(abs, ul)) > torque_abort:
             state[1] = float(t)
             return STOP
@@ -235,10 +233,14 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
             break
     diverged = state[1]
     columns = {**rec, **scal, 'fired': fired_rec}
-    for name, values in flat.items():
+    width = 8 * n + 3   # values per sample in records
+    rows = len(records) // width
+    for j, name in enumerate(_RECORDED):
         out = columns[name]
-        rows = len(values) // (out.size // n_steps)
-        out[:rows] = np.array(values, dtype=out.dtype).reshape(out[:rows].shape)
+        if out.ndim == 1:
+            out[:rows] = np.array(records[8 * n + j - 8::width], dtype=out.dtype).reshape(rows)
+        for c in range(n if out.ndim == 2 else 0):
+            out[:rows, c] = np.array(records[n * j + c::width], dtype=out.dtype)
     violations, first_violation, min_margin = 0, None, math.inf
     if constraint is not None:
         x1d_at = x1d_fn if x1d_fn is not None else (

@@ -62,6 +62,11 @@ class EventTrigger:
 
     def update(self, t: float, tau: npt.ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
         """Offer tau (N m) at time t (s); return (u held, fired bool array)."""
+        u, fired = self.offer(t, tau)
+        return u, np.array(fired)
+
+    def offer(self, t: float, tau: npt.ArrayLike) -> Tuple[np.ndarray, List[bool]]:
+        """:meth:`update` with ``fired`` a list of bools (what the closed loop records)."""
         tau = np.asarray(tau, dtype=float)
         if not self._sized:
             self._size(tau.size)
@@ -91,7 +96,7 @@ class EventTrigger:
             self.u = np.array(u)
         if not self._static:   # the plain rule's _held does nothing
             self._held(t, tau)
-        return self.u, np.array(fired)
+        return self.u, fired
 
     @property
     def counts(self) -> np.ndarray:
