@@ -45,6 +45,8 @@ from ppts_teleop.core.settling_time import SettlingTime
 # ControlStep and PracticalConfig are re-exported: they were defined here before the split.
 __all__ = ['ControlStep', 'PracticalConfig', 'PracticalController']
 
+# _step_compiled runs once per control period: its module lookups bound once
+_empty, _N_OUT, _practical_step2 = np.empty, _ck.N_OUT, _ck.practical_step2
 _H = 1e-30  # complex-step increment (exact to round-off for analytic functions)
 _R_MAX = 0.99   # |z1|/kc used when a measurement lies outside the barrier (EBLF undefined)
 _S_MAX = 60.0   # cap of |z1|^2 / (kc^2 - |z1|^2) in exp() (xi1 <= ~1e26 / (1 - r^2)^2)
@@ -310,10 +312,10 @@ class PracticalController:
     def _step_compiled(self, t, x1, x2, ref):
         """:meth:`step` by ``controller_kernel.practical_step2`` (same arithmetic)."""
         asarray = np.asarray
-        out = np.empty(_ck.N_OUT)
-        _ck.practical_step2(float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
-                            asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
-                            asarray(ref.ddx1d, dtype=float), self._ks, self._kp, out)
+        out = _empty(_N_OUT)
+        _practical_step2(float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
+                         asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
+                         asarray(ref.ddx1d, dtype=float), self._ks, self._kp, out)
         kc, rho, sg, xi1, k2, g1, iota1, saturated = out[18:].tolist()
         if saturated:
             self.saturated += 1

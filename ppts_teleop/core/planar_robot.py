@@ -57,9 +57,14 @@ def closed_form(q: npt.ArrayLike, v: npt.ArrayLike) -> Tuple[Vector, Vector, Vec
 
 def paper_reference(t: float) -> Reference:
     """x1d = [3 sin(2t + pi/2) - 2, 2 sin(2t + pi/2) - 1.2] rad with its first two derivatives."""
-    s, c = math.sin(2.0 * t + math.pi / 2), math.cos(2.0 * t + math.pi / 2)
-    v = np.array((3.0 * s - 2.0, 2.0 * s - 1.2, 6.0 * c, 4.0 * c, -12.0 * s, -8.0 * s))
+    ph = 2.0 * t + _HALF_PI
+    s, c = _sin(ph), _cos(ph)
+    v = _array((3.0 * s - 2.0, 2.0 * s - 1.2, 6.0 * c, 4.0 * c, -12.0 * s, -8.0 * s))
     return make_reference(v[0:2], v[2:4], v[4:6])   # one allocation (the closed loop's hot path)
+
+
+_HALF_PI = math.pi / 2
+_sin, _cos, _array = math.sin, math.cos, np.array   # paper_reference runs once per period
 
 
 def paper_x1d(ts: npt.ArrayLike) -> Vector:

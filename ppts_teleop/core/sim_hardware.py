@@ -133,6 +133,7 @@ class SimHardware:
         """Wrap ``plant`` (see the class docstring)."""
         self.plant = plant
         self.nq = plant.nq
+        self._shape = (self.nq,)
         self.dt = plant.dt
         self.origin = None if origin is None else float(origin)
         self.max_catch_up = float(max_catch_up)
@@ -183,16 +184,18 @@ class SimHardware:
         values; the previous command is then kept.
         """
         data = np.array(effort, dtype=float)
-        values = data.tolist() if data.shape == (self.nq,) else None
-        if values is None or not all(map(math.isfinite, values)):
-            self.stats['commands_rejected'] += 1
+        values = data.tolist() if data.shape == self._shape else None
+        stats = self.stats
+        if values is None or not all(map(_isfinite, values)):
+            stats['commands_rejected'] += 1
             return False
-        self.stats['commands_received'] += 1
+        stats['commands_received'] += 1
         saturated = self._saturated(values)
         if saturated:
-            self.stats['saturated_commands'] += 1
+            stats['saturated_commands'] += 1
         if at is None:
-            self.pending.clear()
+            if self.pending:
+                self.pending.clear()
             self._hold(data)
             if not saturated:   # within the limits: the applied effort is the command itself
                 self._effort_of = self._effort = data
@@ -313,6 +316,9 @@ class SimHardware:
         if self._limit is None or not self._saturated(command.tolist()):
             return command
         return np.clip(command, -self._limit, self._limit)
+
+
+_isfinite = math.isfinite   # write() runs once per control period
 
 
 def check_substeps(period: float, dt: float) -> int:

@@ -10,6 +10,7 @@ sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 """
 
 from dataclasses import dataclass, field
+import functools
 import math
 from typing import Any, Callable, Dict, List, Optional, Union
 
@@ -18,7 +19,7 @@ import numpy.typing as npt
 
 from ppts_teleop.core.closed_loop import ClosedLoop, STOP
 from ppts_teleop.core.constraints import BiasTransformation
-from ppts_teleop.core.controller import Controller
+from ppts_teleop.core.controller import Controller, ControlStep
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.reference import Reference
@@ -102,7 +103,9 @@ def _check_constraint(constraint, x1d_at, ts, sub_offsets, q):
     tps = (ts[:m, None] + sub_offsets[None, :]).reshape(-1)
     lo, up = constraint.bounds_many(tps)
     e1s = q.reshape(-1, n) - x1d_at(tps)
-    margins = np.minimum(e1s - lo, up - e1s).min(axis=1)
+    margin = e1s - lo                        # min(e1 - lower, upper - e1) per joint, then
+    np.minimum(margin, np.subtract(up, e1s, out=e1s), out=margin)   # joint by joint (a
+    margins = functools.reduce(np.minimum, margin.T)   # min over a short axis costs more)
     per_period = margins.reshape(m, sub).min(axis=1)
     finite = per_period[~np.isnan(per_period)]
     min_margin = min(math.inf, float(finite.min())) if finite.size else math.inf
@@ -189,13 +192,16 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
             u, fired = tau, all_fired
         if notify is not None:
             notify(u)
-        e1 = getattr(st, 'e1', None)
+        if type(st) is ControlStep:   # the laws' output: every field there (no getattr)
+            e1, e2, z1, kc, rho, sigma = st.e1, st.e2, st.z1, st.kc, st.rho, st.sigma
+        else:
+            e1, e2, z1 = getattr(st, 'e1', None), getattr(st, 'e2', None), getattr(st, 'z1', nan)
+            kc, rho, sigma = getattr(st, 'kc', nan), getattr(st, 'rho', nan), getattr(
+                st, 'sigma', nan)
         if e1 is None:
             e1 = now.q - ref.x1d
-        e2 = getattr(st, 'e2', None)
         if e2 is None:
             e2 = now.dq - ref.dx1d
-        z1 = getattr(st, 'z1', nan)
         tau_l = tau.tolist()
         ul = u.tolist()
         record((*now.q.tolist(), *now.dq.tolist(),
@@ -205,7 +211,7 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
                 *(tau_l if tau.shape == shape else _row(tau, n)),
                 *(ul if u.shape == shape else _row(u, n)),
                 *(fired if len(fired) == n else _row(fired, n)),
-                getattr(st, 'kc', nan), getattr(st, 'rho', nan), getattr(st, 'sigma', nan)))
+                kc, rho, sigma))
         if on_step is not None:
             on_step(state[0], t, st, u)
         if not (all(map(isfinite, ul)) and isfinite(sum(tau_l))) or max(
