@@ -10,7 +10,7 @@ the compiled numerics and on the NumPy reference (``core.numerics``):
   controller or only the plant compiled (what each kernel buys);
 - the share of the compiled loop's time spent in the controller and plant calls (the rest is
   the loop: reference, trigger, records, constraint checks);
-- plant step time (compiled, closed-form reference, pinocchio).
+- plant step time (compiled, closed-form reference, pinocchio), warm, best of 3 runs.
 
 Targets (issue 8): step median <= 5 us, closed loop >= 50 x real time.
 """
@@ -91,14 +91,25 @@ def _loop(controller_compiled, plant_compiled, t_end, timed=False):
     return res, wall, cpu, ctl, plant_used
 
 
-def _plant_step_us(fast, compiled, n=5000):
+def _plant_step_us(fast, compiled, n=5000, repeats=3):
+    """
+    Return the wall time per plant step (us) of ``Plant.run(u, n)``, warm, best of repeats.
+
+    A first run loads the kernel and draws the disturbance table (as the loop figures run
+    after ``_loop(True, True, 0.01)``); each timed run starts again from X1_0, X2_0.
+    """
     plant = Plant(planar_model(), 1e-4, disturbance=PaperDisturbance(0), fast=fast,
                   compiled=compiled)
-    plant.reset(X1_0, X2_0)
     u = np.array([300.0, -100.0])
-    t0 = time.perf_counter()
+    plant.reset(X1_0, X2_0)
     plant.run(u, n)
-    return (time.perf_counter() - t0) / n * 1e6
+    best = float('inf')
+    for _ in range(repeats):
+        plant.reset(X1_0, X2_0)
+        t0 = time.perf_counter()
+        plant.run(u, n)
+        best = min(best, time.perf_counter() - t0)
+    return best / n * 1e6
 
 
 def _best(runs):

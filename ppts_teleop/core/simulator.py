@@ -12,7 +12,7 @@ sim_hardware.SimHardware`, the same as the replay's and the composed remote's.
 from dataclasses import dataclass, field
 import functools
 import math
-from typing import Any, Callable, Dict, List, Optional, Union
+from typing import Any, Callable, List, Optional, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -192,6 +192,9 @@ def simulate(controller: Controller, plant: Union[Plant, SimHardware],
             u, fired = tau, all_fired
         if notify is not None:
             notify(u)
+        e1: Any   # the fields of any controller output (ControlStep or not)
+        e2: Any
+        z1: Any
         if type(st) is ControlStep:   # the laws' output: every field there (no getattr)
             e1, e2, z1, kc, rho, sigma = st.e1, st.e2, st.z1, st.kc, st.rho, st.sigma
         else:
