@@ -74,11 +74,12 @@ class EventTrigger:
             self.reset()
         self.samples += 1
         tau_l = tau.tolist()
+        u_l = self.u.tolist()
         if not self._started:
             fired = [True] * self.n
             self._started = True
         elif self._static:
-            fired = self._fires_scalar(tau_l)
+            fired = self._fires_scalar(tau_l, u_l)
         else:
             fired_a = self._fires(t, tau)
             if self.refresh_all and fired_a.any():
@@ -86,14 +87,13 @@ class EventTrigger:
             fired = fired_a.tolist()
         if True in fired:
             self.any_events += 1
-            u = self.u.tolist()
             event_times = self.event_times
             t_event = float(t)
             for j, f in enumerate(fired):
                 if f:
-                    u[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
+                    u_l[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
                     event_times[j].append(t_event)
-            self.u = np.array(u)
+            self.u = np.array(u_l)
         if not self._static:   # the plain rule's _held does nothing
             self._held(t, tau)
         return self.u, fired
@@ -103,10 +103,10 @@ class EventTrigger:
         """Return the number of events per channel (int array)."""
         return np.array([len(times) for times in self.event_times], dtype=int)
 
-    def _fires_scalar(self, tau: List[float]) -> List[bool]:
-        """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); tau (N m)."""
+    def _fires_scalar(self, tau: List[float], held: List[float]) -> List[bool]:
+        """Eq. (10) per channel on floats (as :meth:`margin`); tau, held u (N m)."""
         return [beta * abs(u) + gamma - abs(tj - u) <= 0.0
-                for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
+                for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, held, tau)]
 
     def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
