@@ -78,8 +78,9 @@ class EventTrigger:
         if not self._started:
             fired = [True] * self.n
             self._started = True
-        elif self._static:
-            fired = self._fires_scalar(tau_l, u_l)
+        elif self._static:   # eq. (10) per channel on floats (the arithmetic of margin())
+            fired = [beta * abs(u) + gamma - abs(tj - u) <= 0.0
+                     for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, u_l, tau_l)]
         else:
             fired_a = self._fires(t, tau)
             if self.refresh_all and fired_a.any():
@@ -102,11 +103,6 @@ class EventTrigger:
     def counts(self) -> np.ndarray:
         """Return the number of events per channel (int array)."""
         return np.array([len(times) for times in self.event_times], dtype=int)
-
-    def _fires_scalar(self, tau: List[float], held: List[float]) -> List[bool]:
-        """Eq. (10) per channel on floats (as :meth:`margin`); tau, held u (N m)."""
-        return [beta * abs(u) + gamma - abs(tj - u) <= 0.0
-                for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, held, tau)]
 
     def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
