@@ -62,6 +62,11 @@ class EventTrigger:
 
     def update(self, t: float, tau: npt.ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
         """Offer tau (N m) at time t (s); return (u held, fired bool array)."""
+        u, fired = self.offer(t, tau)
+        return u, np.array(fired)
+
+    def offer(self, t: float, tau: npt.ArrayLike) -> Tuple[np.ndarray, List[bool]]:
+        """:meth:`update` with ``fired`` a list of bools (what the closed loop records)."""
         tau = np.asarray(tau, dtype=float)
         if not self._sized:
             self._size(tau.size)
@@ -69,11 +74,13 @@ class EventTrigger:
             self.reset()
         self.samples += 1
         tau_l = tau.tolist()
+        u_l = self.u.tolist()
         if not self._started:
             fired = [True] * self.n
             self._started = True
-        elif self._static:
-            fired = self._fires_scalar(tau_l)
+        elif self._static:   # eq. (10) per channel on floats (the arithmetic of margin())
+            fired = [beta * abs(u) + gamma - abs(tj - u) <= 0.0
+                     for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, u_l, tau_l)]
         else:
             fired_a = self._fires(t, tau)
             if self.refresh_all and fired_a.any():
@@ -81,27 +88,21 @@ class EventTrigger:
             fired = fired_a.tolist()
         if True in fired:
             self.any_events += 1
-            u = self.u.tolist()
             event_times = self.event_times
             t_event = float(t)
             for j, f in enumerate(fired):
                 if f:
-                    u[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
+                    u_l[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
                     event_times[j].append(t_event)
-            self.u = np.array(u)
+            self.u = np.array(u_l)
         if not self._static:   # the plain rule's _held does nothing
             self._held(t, tau)
-        return self.u, np.array(fired)
+        return self.u, fired
 
     @property
     def counts(self) -> np.ndarray:
         """Return the number of events per channel (int array)."""
         return np.array([len(times) for times in self.event_times], dtype=int)
-
-    def _fires_scalar(self, tau: List[float]) -> List[bool]:
-        """Eq. (10) per channel on floats (same arithmetic as :meth:`margin`); tau (N m)."""
-        return [beta * abs(u) + gamma - abs(tj - u) <= 0.0
-                for beta, gamma, u, tj in zip(self._beta_l, self._gamma_l, self.u.tolist(), tau)]
 
     def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
