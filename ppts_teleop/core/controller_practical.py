@@ -25,6 +25,7 @@ e1 -> -delta_kc, so |e1(T)| is about sqrt(n) delta_kc(T).
 
 import cmath
 import math
+from sys import getrefcount as _refcount
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
@@ -32,7 +33,8 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ppts_teleop.core import controller_kernel as _ck
-from ppts_teleop.core.controller import ControlStep, make_control_step
+from ppts_teleop.core.controller import (_set_kc, _set_rho, _set_sigma, ControlStep,
+                                         make_control_step)
 from ppts_teleop.core.dynamics2 import Planar2
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.feedback_predictor import FeedbackPredictor
@@ -148,6 +150,7 @@ class PracticalController:
         self._last_t: Optional[float] = None
         self.saturated = 0
         self.steps = 0
+        self._reuse: Optional[list] = None   # _step_compiled's output built anew
         if self.compiled:
             self._ks[:] = 0.0
             self._ks[_ck.S_T0] = self.t0
@@ -311,21 +314,45 @@ class PracticalController:
 
     def _step_compiled(self, t, x1, x2, ref):
         """:meth:`step` by ``controller_kernel.practical_step2`` (same arithmetic)."""
+        if self._reuse is None or list(map(_refcount, self._reuse)) != self._counts:
+            self._new_output()      # the last step (or one of its arrays) is still held
+        out, step = self._out, self._step
         asarray = np.asarray
-        out = _empty(_N_OUT)
         _practical_step2(float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
                          asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
                          asarray(ref.ddx1d, dtype=float), self._ks, self._kp, out)
-        kc, rho, sg, xi1, k2, g1, iota1, saturated = out[18:].tolist()
+        kc, rho, sg, xi1, k2, g1, iota1, saturated = self._scalars.tolist()
         if saturated:
             self.saturated += 1
         self.steps += 1
         self._last_t = t
-        self.f_hat = f_hat = out[16:18]
-        return make_control_step(out[0:2], out[2:4], out[4:6], out[6:8], kc, out[8:10],
-                                 out[10:12], out[12:14], rho, sg,
-                                 {'xi1': xi1, 'z2': out[14:16], 'k2': k2, 'g1': g1,
-                                  'iota1': iota1, 'f_hat': f_hat})
+        _set_kc(step, kc)
+        _set_rho(step, rho)
+        _set_sigma(step, sg)
+        extra = self._extra
+        extra['xi1'], extra['k2'], extra['g1'], extra['iota1'] = xi1, k2, g1, iota1
+        return step
+
+    def _new_output(self):
+        """
+        Make a new kernel output buffer and the ControlStep on its views (``_step_compiled``).
+
+        The step refills them in place while nobody else holds the last step or any of its
+        arrays (the reference counts of step and arrays as they were built, CPython's
+        ``sys.getrefcount``); otherwise it builds new ones, so a step kept by a caller keeps
+        its values.
+        """
+        out = _empty(_N_OUT)
+        views = [out[j:j + 2] for j in range(0, 18, 2)]
+        tau, z1, e1, e2, delta, lower, upper, z2, f_hat = views
+        self._out, self._scalars, self.f_hat = out, out[18:], f_hat
+        self._extra = extra = {'xi1': 0.0, 'z2': z2, 'k2': 0.0, 'g1': 0.0, 'iota1': 0.0,
+                               'f_hat': f_hat}
+        self._step = make_control_step(tau, z1, e1, e2, 0.0, delta, lower, upper, 0.0, 0.0,
+                                       extra)
+        self._reuse = [out, self._step, extra, *views]
+        del out, views, tau, z1, e1, e2, delta, lower, upper, z2, f_hat, extra
+        self._counts = list(map(_refcount, self._reuse))
 
     def applied(self, u: npt.ArrayLike) -> None:
         """

@@ -100,6 +100,51 @@ def test_controller_kernel_agrees_with_the_reference_on_random_states(case):
                         ref.step(0.0, X1_0, X2_0, paper_reference(0.0)))
 
 
+def test_a_kept_step_keeps_its_values():
+    """The compiled step refills its last output only when no caller holds it or its arrays."""
+    model = _planar()
+    cfg = PracticalConfig.planar_paper(T=1.0)
+    ctl = PracticalController(cfg, model, compiled=True)
+    assert ctl.compiled
+    fields = ('tau', 'z1', 'e1', 'e2', 'kc', 'delta_kc', 'lower', 'upper', 'rho', 'sigma')
+
+    def values(st):
+        return [np.asarray(getattr(st, f)).tolist() for f in fields] + [
+            {k: np.asarray(v).tolist() for k, v in st.extra.items()}]
+
+    states = [(0.001 * k, X1_0 + 0.01 * k, X2_0 - 0.02 * k, paper_reference(0.001 * k))
+              for k in range(40)]
+    dropped = []
+    for t, x1, x2, ref in states:           # nothing kept: one output refilled each period
+        dropped.append(values(ctl.step(t, x1, x2, ref)))
+    buffer = id(ctl._out)   # (a new buffer is made while the old one lives: another id)
+    ctl.step(*states[1])
+    assert id(ctl._out) == buffer                   # none held: refilled
+    first = ctl.step(*states[0])
+    before = values(first)
+    ctl.step(*states[1])
+    assert id(ctl._out) != buffer and values(first) == before   # held: a new output
+    ctl.reset(0.0)
+    kept, taus, extras, views = [], [], [], []
+    for k, (t, x1, x2, ref) in enumerate(states):
+        st = ctl.step(t, x1, x2, ref)
+        kind = k % 4
+        if kind == 0:
+            kept.append((k, st))                    # the step
+        elif kind == 1:
+            taus.append((k, st.tau))                # one of its arrays
+        elif kind == 2:
+            extras.append((k, st.extra))            # its diagnostics
+        else:
+            views.append((k, st.z1[1:]))            # a view of one of its arrays
+        del st
+    assert all(values(st) == dropped[k] for k, st in kept)
+    assert all(tau.tolist() == dropped[k][0] for k, tau in taus)
+    assert all({n: np.asarray(v).tolist() for n, v in e.items()} == dropped[k][-1]
+               for k, e in extras)
+    assert all(v.tolist() == dropped[k][1][1:] for k, v in views)
+
+
 def test_configurations_outside_the_kernel_use_the_reference():
     cfg = PracticalConfig.planar_paper(known_input_gain=False, check_settling_time=False)
     assert not PracticalController(cfg, _planar(), compiled=True).compiled
