@@ -316,11 +316,10 @@ class PracticalController:
         """:meth:`step` by ``controller_kernel.practical_step2`` (same arithmetic)."""
         if self._reuse is None or list(map(_refcount, self._reuse)) != self._counts:
             self._new_output()      # the last step (or one of its arrays) is still held
-        out, step = self._out, self._step
-        asarray = np.asarray
+        step, asarray = self._step, np.asarray
         _practical_step2(float(t), asarray(x1, dtype=float), asarray(x2, dtype=float),
                          asarray(ref.x1d, dtype=float), asarray(ref.dx1d, dtype=float),
-                         asarray(ref.ddx1d, dtype=float), self._ks, self._kp, out)
+                         asarray(ref.ddx1d, dtype=float), self._ks, self._kp, self._out)
         kc, rho, sg, xi1, k2, g1, iota1, saturated = self._scalars.tolist()
         if saturated:
             self.saturated += 1
@@ -335,16 +334,14 @@ class PracticalController:
 
     def _new_output(self):
         """
-        Make a new kernel output buffer and the ControlStep on its views (``_step_compiled``).
+        Make the kernel's output buffer and the ControlStep on its views (``_step_compiled``).
 
-        The step refills them in place while nobody else holds the last step or any of its
-        arrays (the reference counts of step and arrays as they were built, CPython's
-        ``sys.getrefcount``); otherwise it builds new ones, so a step kept by a caller keeps
-        its values.
+        The step refills them while their reference counts (``sys.getrefcount``) are those they
+        had when built: a step, array, view or dict still held by a caller keeps its values.
         """
         out = _empty(_N_OUT)
-        views = [out[j:j + 2] for j in range(0, 18, 2)]
-        tau, z1, e1, e2, delta, lower, upper, z2, f_hat = views
+        views = tau, z1, e1, e2, delta, lower, upper, z2, f_hat = [out[j:j + 2] for j in
+                                                                   range(0, 18, 2)]
         self._out, self._scalars, self.f_hat = out, out[18:], f_hat
         self._extra = extra = {'xi1': 0.0, 'z2': z2, 'k2': 0.0, 'g1': 0.0, 'iota1': 0.0,
                                'f_hat': f_hat}
