@@ -428,10 +428,8 @@ class RemoteLoop:
             'feedback_rejected': s.feedback_rejected,
             'stale_command_entries': self.watchdog.entered[WatchdogState.STALE_COMMAND],
             'stale_feedback_entries': self.watchdog.entered[WatchdogState.STALE_FEEDBACK],
-            'e2e_latency_p50': s.percentile(s.latency, 50),
-            'e2e_latency_p99': s.percentile(s.latency, 99),
-            'control_period_p50': s.percentile(s.periods, 50),
-            'control_period_p99': s.percentile(s.periods, 99),
-            'feedback_age_p50': s.percentile(s.feedback_age, 50),
-            'feedback_age_p99': s.percentile(s.feedback_age, 99),
+            **{f'{name}_{q}': value for name, values in (
+                ('e2e_latency', s.latency), ('control_period', s.periods),
+                ('feedback_age', s.feedback_age))
+               for q, value in zip(('p50', 'p99'), s.p50_p99(values))},
         }

@@ -8,7 +8,7 @@ and (12) as checked per period.
 from collections import deque
 import math
 from operator import mul
-from typing import Deque, Sequence, Union
+from typing import Deque, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -87,6 +87,9 @@ class RunStats:
                 self.e2_max_after_T = ne2
 
     @staticmethod
-    def percentile(values: Sequence[float], q: float) -> float:
-        """Percentile q (0..100) of a deque, NaN when empty."""
-        return float(np.percentile(np.fromiter(values, float), q)) if values else math.nan
+    def p50_p99(values: Sequence[float]) -> Tuple[float, float]:
+        """Median and 99th percentile of a deque, in one pass over it; NaN when empty."""
+        if not values:
+            return math.nan, math.nan
+        p50, p99 = np.percentile(np.fromiter(values, float, len(values)), (50, 99)).tolist()
+        return p50, p99

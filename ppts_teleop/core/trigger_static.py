@@ -6,14 +6,21 @@ Per channel j the held command u_j is replaced by tau_j(t) when
 |tau_j - u_j| < beta_j |u_j| + gamma_j at every evaluated instant (eq. 11).
 """
 
-from typing import Any, Dict, List, Optional, Tuple
+from collections import deque
+import math
+from typing import Any, Deque, Dict, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
 
-__all__ = ['EventTrigger']
+__all__ = ['EVENT_HISTORY', 'EventTrigger']
+
+EVENT_HISTORY = 20000
+"""Event times kept per channel (the last 20 s at 1 kHz) for the median inter-event time, so
+that a live run's memory and the cost of :meth:`EventTrigger.stats` stay bounded; the counts
+and the minimum inter-event time cover every event."""
 
 
 class EventTrigger:
@@ -56,7 +63,10 @@ class EventTrigger:
         """Forget the held command and the event history."""
         self.u = np.zeros(self.n)
         self._started = False
-        self.event_times: List[List[float]] = [[] for _ in range(self.n)]
+        self.event_times: List[Deque[float]] = [deque(maxlen=EVENT_HISTORY)
+                                                for _ in range(self.n)]
+        self._counts = [0] * self.n
+        self._min_gap = [math.inf] * self.n    # s, over every event
         self.samples = 0
         self.any_events = 0
 
@@ -88,12 +98,16 @@ class EventTrigger:
             fired = fired_a.tolist()
         if True in fired:
             self.any_events += 1
-            event_times = self.event_times
+            event_times, counts, min_gap = self.event_times, self._counts, self._min_gap
             t_event = float(t)
             for j, f in enumerate(fired):
                 if f:
                     u_l[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
-                    event_times[j].append(t_event)
+                    times = event_times[j]
+                    if times and t_event - times[-1] < min_gap[j]:
+                        min_gap[j] = t_event - times[-1]
+                    times.append(t_event)
+                    counts[j] += 1
             self.u = np.array(u_l)
         if not self._static:   # the plain rule's _held does nothing
             self._held(t, tau)
@@ -102,7 +116,7 @@ class EventTrigger:
     @property
     def counts(self) -> np.ndarray:
         """Return the number of events per channel (int array)."""
-        return np.array([len(times) for times in self.event_times], dtype=int)
+        return np.array(self._counts, dtype=int)
 
     def margin(self, tau: npt.ArrayLike) -> np.ndarray:
         """Return the static margin beta|u| + gamma - |tau - u| (N m): eq. (10) fires at <= 0."""
@@ -126,11 +140,10 @@ class EventTrigger:
                'any_events': self.any_events,
                'event_share': self.any_events / self.samples if self.samples else 0.0}
         mins, meds = [], []
-        for times in self.event_times:
-            if len(times) > 1:
-                d = np.diff(times)
-                mins.append(float(d.min()))
-                meds.append(float(np.median(d)))
+        for times, gap in zip(self.event_times, self._min_gap):
+            if len(times) > 1:   # the median over the last EVENT_HISTORY events
+                mins.append(gap)
+                meds.append(float(np.median(np.diff(np.fromiter(times, float, len(times))))))
             else:
                 mins.append(float('nan'))
                 meds.append(float('nan'))

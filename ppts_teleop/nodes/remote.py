@@ -310,8 +310,8 @@ class Remote(Node):
         summary['feedback_publishers'] = 1 if self.state_sub is None else \
             self.count_publishers(self.state_sub.topic_name)
         if closed is not None:  # the loop's own periods are on the grid: the timer's here
-            summary['timer_period_p50'] = RunStats.percentile(self.tick_periods, 50)
-            summary['timer_period_p99'] = RunStats.percentile(self.tick_periods, 99)
+            summary['timer_period_p50'], summary['timer_period_p99'] = RunStats.p50_p99(
+                self.tick_periods)
         return summary
 
     def on_diagnostics(self, status):

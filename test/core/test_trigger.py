@@ -4,6 +4,7 @@ import numpy as np
 
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.trigger import DynamicEventTrigger, EventTrigger, make_trigger
+from ppts_teleop.core.trigger_static import EVENT_HISTORY
 
 import pytest
 
@@ -32,6 +33,21 @@ def test_trigger_holds_between_events_and_bounds_the_gap():
     assert all(m >= dt - 1e-12 for m in st['min_inter_event'])        # >= one control period
     assert 0 < st['event_share'] < 1
     assert st['counts'][0] < st['counts'][1]                          # looser channel fires less
+
+
+def test_a_long_run_keeps_a_bounded_history_and_counts_every_event():
+    # A live remote fires for hours: the event times kept for the median are the last
+    # EVENT_HISTORY; the counts and the minimum inter-event time still cover every event.
+    trig = EventTrigger(0.0, 0.0, n=2)            # periodic: every change fires
+    times = [0.0, 1e-4] + [1e-4 + 1e-3 * k for k in range(1, EVENT_HISTORY + 500)]
+    for k, t in enumerate(times):
+        trig.update(t, np.array([k, -k], dtype=float))
+    st = trig.stats()
+    assert st['counts'] == [len(times)] * 2 and st['any_events'] == len(times)
+    assert all(len(kept) == EVENT_HISTORY for kept in trig.event_times)
+    assert list(trig.event_times[0]) == times[-EVENT_HISTORY:]
+    assert st['min_inter_event'] == [1e-4 - 0.0] * 2        # the first gap, no longer kept
+    assert st['median_inter_event'] == pytest.approx([1e-3] * 2, rel=1e-9)
 
 
 def test_trigger_zero_threshold_fires_on_every_change_and_reset():
