@@ -190,7 +190,7 @@ class SimHardware:
             stats['commands_rejected'] += 1
             return False
         stats['commands_received'] += 1
-        saturated = max(map(abs, values)) > self._limit_min and self._saturated(values)
+        saturated = self._saturated(values)
         if saturated:
             stats['saturated_commands'] += 1
         if at is None:
@@ -307,19 +307,13 @@ class SimHardware:
         return _reading(self.t, plant.q, plant.v, self._effort)
 
     def _saturated(self, values: List[float]) -> bool:
-        """
-        Tell whether a command (floats, N m) exceeds an effort limit.
-
-        Callers test ``max(map(abs, values)) > self._limit_min`` first (no call for most
-        commands, well within the limits).
-        """
-        return any(abs(v) > lim for v, lim in zip(values, self._limit_l or ()))
+        """Tell whether a command (floats, N m) exceeds an effort limit."""
+        return max(map(abs, values)) > self._limit_min and any(
+            abs(v) > lim for v, lim in zip(values, self._limit_l or ()))
 
     def _clipped(self, command: np.ndarray) -> np.ndarray:
         """Return ``command`` clipped to the effort limits (itself when it is within them)."""
-        values = command.tolist()
-        if self._limit is None or not (max(map(abs, values)) > self._limit_min
-                                       and self._saturated(values)):
+        if self._limit is None or not self._saturated(command.tolist()):
             return command
         return np.clip(command, -self._limit, self._limit)
 

@@ -104,8 +104,9 @@ class EventTrigger:
                 if f:
                     u_l[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
                     times = event_times[j]
-                    if times and t_event - times[-1] < min_gap[j]:
-                        min_gap[j] = t_event - times[-1]
+                    gap = t_event - times[-1] if times else math.inf
+                    if gap < min_gap[j]:
+                        min_gap[j] = gap
                     times.append(t_event)
                     counts[j] += 1
             self.u = np.array(u_l)
