@@ -182,3 +182,40 @@ def test_an_impossible_scheduling_request_warns_once_and_runs_on():
         finally:
             status = proc.interrupt(timeout=10.0)
     assert status == 0, proc.output()
+
+
+@pytest.mark.ros
+def test_a_node_that_never_catches_up_still_stops_on_sigint(tmp_path):
+    """
+    SIGINT ends a node whose event queue never empties, with 0 (the stop future, runtime.py).
+
+    rclpy's EventsExecutor ends a timed spin only on an empty queue; the flood node publishes
+    two messages for each it takes, so before the fix it never stopped (seen: over 15 s, and
+    a master killed after 10 s in a stress run).
+    """
+    import signal
+    import subprocess
+    import sys
+
+    log = open(tmp_path / 'flood.log', 'wb')
+    proc = subprocess.Popen([sys.executable, str(REPO / 'test' / 'flood_node.py')],
+                            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            env=dict(os.environ, PYTHONUNBUFFERED='1'))
+    output = (tmp_path / 'flood.log').read_text
+    try:
+        assert harness.wait_for(lambda: 'flooding' in output() or proc.poll() is not None,
+                                timeout=40.0), output()
+        assert proc.poll() is None, output()
+        proc.send_signal(signal.SIGINT)
+        try:
+            status = proc.wait(30.0)
+        except subprocess.TimeoutExpired:
+            status = None
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+        log.close()
+    assert status == 0, f'exit status {status} after SIGINT (None: still running after 30 s):\n' \
+        + output()
+    assert 'Traceback' not in output(), output()

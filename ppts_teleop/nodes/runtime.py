@@ -5,11 +5,14 @@ Every executable spins its nodes here. The executor is rclpy's ``EventsExecutor`
 of the CPU of ``SingleThreadedExecutor`` per message, docs/performance.md); the environment
 variable ``PPTS_EXECUTOR`` = ``events`` (default), ``single`` or ``multi`` chooses it.
 
-Stopping: SIGINT and SIGTERM only set a flag (Python handlers; rclpy installs none), the spin
-loop returns within ``SPIN_SLICE`` and the nodes are destroyed; the exit status is 0 and a second
-signal during the clean-up or the interpreter's exit is ignored. ``EventsExecutor.spin()``
-itself never returns on a signal, hence the loop of bounded ``spin_until_future_complete``
-slices.
+Stopping: SIGINT and SIGTERM set a flag (Python handlers; rclpy installs none) and complete the
+stop future the executor spins on, so the spin returns after the callback that is running; the
+nodes are destroyed; the exit status is 0 and a second signal during the clean-up or the
+interpreter's exit is ignored. The future matters: ``EventsExecutor`` ends a timed spin only
+when its event queue is empty at the deadline, so a process that never catches up (a busy
+machine, a flood of messages) would otherwise never look at the flag again
+(docs/reliability.md). ``EventsExecutor.spin()`` itself never returns on a signal, hence the
+loop of bounded ``spin_until_future_complete`` slices.
 
 Scheduling, generic parameters of every node (read-only, applied to all threads of the process
 once the nodes exist; the process-wide result is the last node's non-default value):
@@ -63,25 +66,69 @@ def make_executor(kind):
     return MultiThreadedExecutor() if kind == 'multi' else SingleThreadedExecutor()
 
 
+class _StopFuture(Future):
+    """
+    The spin's stop condition, completed from a signal handler.
+
+    rclpy's ``Future`` guards its state with a non-reentrant lock, and a Python signal handler
+    runs between two bytecodes of the main thread, which may hold that lock at that moment; a
+    helper thread completing it instead waits seconds for the GIL on a busy spin (measured).
+    Here the state is one flag and a list, each changed in one bytecode.
+    """
+
+    def __init__(self):
+        super().__init__()
+        self._stopped = False
+        self._waiting = []
+
+    def done(self):
+        return self._stopped
+
+    def add_done_callback(self, callback):
+        self._waiting.append(callback)
+        if self._stopped:
+            callback(self)
+
+    def remove_done_callback(self, callback):
+        try:
+            self._waiting.remove(callback)
+        except ValueError:
+            return False
+        return True
+
+    def complete(self):
+        """Mark done and call the waiting callbacks (the executor's own: they end its spin)."""
+        self._stopped = True
+        for callback in list(self._waiting):
+            callback(self)
+
+
 class _StopFlag:
     """
     SIGINT/SIGTERM handler: the first signal asks for a stop, later ones are ignored.
 
     Before the spin loop runs (nodes still being built) the first signal raises
-    KeyboardInterrupt, so that a slow constructor is interrupted too.
+    KeyboardInterrupt, so that a slow constructor is interrupted too. The stop completes
+    :attr:`future`, the condition the executor spins on.
     """
 
     def __init__(self):
         self.requested = False
         self.raise_on_signal = True
+        self.future = _StopFuture()
 
     def install(self):
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self)
 
+    def request(self):
+        """Ask for the stop."""
+        self.requested = True
+        self.future.complete()
+
     def __call__(self, signum, frame):
         first = not self.requested
-        self.requested = True
+        self.request()
         if first and self.raise_on_signal:
             self.raise_on_signal = False
             raise KeyboardInterrupt
@@ -193,7 +240,6 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
             executor.add_node(nodes[-1])
         _schedule(nodes)
         stop.raise_on_signal = False
-        never = Future()
         profile_dir = os.environ.get(PROFILE_ENV)
         # CPU time of the spinning thread (callbacks and the executor; not DDS's own threads)
         profiler = cProfile.Profile(time.thread_time) if profile_dir else None
@@ -201,7 +247,7 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
             profiler.enable()
         try:
             while not stop.requested and context.ok():
-                executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
+                executor.spin_until_future_complete(stop.future, timeout_sec=SPIN_SLICE)
         finally:
             if profiler is not None:
                 profiler.disable()
@@ -219,7 +265,7 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
         # A callback that was publishing when the stop shut the context down: a clean stop.
     finally:
         stop.raise_on_signal = False
-        stop.requested = True
+        stop.request()
         for node in nodes:
             node.destroy_node()
         if executor is not None:
