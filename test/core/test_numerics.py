@@ -216,14 +216,17 @@ def test_long_closed_loops_on_each_path_stay_together():
     Run both paths end to end for 3 s: the same events.
 
     Round-off, amplified by the loop gain (d tau / d x2 = M k2, about 2e4 N m s), leaves x1
-    within 1e-11 rad.
+    within 1e-10 rad. How much round-off there is depends on the CPU: NumPy's vectorised
+    exp/log (chosen by the CPU's instruction set) and LLVM's differ by an ulp on some machines.
+    Seen: x1 within 1e-11 rad on one machine, 1.2e-11 rad on another (x2 1.2e-8 rad/s, u
+    8.8e-5 N m of 3000), hence a factor of about 10 over the largest seen.
     """
     fast, ctl, plant, constraint = _closed_loop(True)
     ref, ctl_ref, plant_ref, constraint_ref = _closed_loop(False)
     assert ctl.compiled and plant.compiled and constraint.compiled
     assert not (ctl_ref.compiled or plant_ref.compiled or constraint_ref.compiled)
     assert np.array_equal(fast.fired, ref.fired) and fast.fired.sum() > 1000
-    for name, tol in (('x1', 1e-11), ('z1', 1e-11), ('x2', 1e-8), ('u', 1e-4),
+    for name, tol in (('x1', 1e-10), ('z1', 1e-10), ('x2', 1e-7), ('u', 1e-3),
                       ('lower', TOL), ('upper', TOL), ('kc', TOL), ('rho', TOL)):
         assert np.max(np.abs(getattr(fast, name) - getattr(ref, name))) <= tol, name
     assert fast.violations == ref.violations == 0
