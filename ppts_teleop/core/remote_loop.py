@@ -431,5 +431,5 @@ class RemoteLoop:
             **{f'{name}_{q}': value for name, values in (
                 ('e2e_latency', s.latency), ('control_period', s.periods),
                 ('feedback_age', s.feedback_age))
-               for q, value in zip(('p50', 'p99'), s.p50_p99(values))},
+               for q, value in zip(('p50', 'p99'), values.p50_p99())},
         }

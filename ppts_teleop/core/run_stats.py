@@ -5,12 +5,13 @@ Counters and figures of merit of a remote run: constraint and barrier checks, ma
 the replay); the constraint lower < e1 < upper and the barrier |z1| < kc are those of eqs. (5)
 and (12) as checked per period.
 """
-from collections import deque
 import math
 from operator import mul
-from typing import Deque, Sequence, Tuple, Union
+from typing import Sequence, Union
 
 import numpy as np
+
+from ppts_teleop.core.recent import Recent
 
 __all__ = ['OTHER_CLOCK', 'RunStats']
 
@@ -60,9 +61,9 @@ class RunStats:
         self.e1_max_after_T = 0.0
         self.e2_max_after_T = 0.0
         self.samples_after_T = 0
-        self.latency: Deque[float] = deque(maxlen=window)
-        self.periods: Deque[float] = deque(maxlen=window)
-        self.feedback_age: Deque[float] = deque(maxlen=window)
+        self.latency = Recent(window)
+        self.periods = Recent(window)
+        self.feedback_age = Recent(window)
 
     def record(self, t: float, e1: Floats, e2: Floats, z1: Floats, kc: float,
                lower: Floats, upper: Floats) -> None:
@@ -85,11 +86,3 @@ class RunStats:
                 self.e1_max_after_T = ne1
             if ne2 > self.e2_max_after_T:
                 self.e2_max_after_T = ne2
-
-    @staticmethod
-    def p50_p99(values: Sequence[float]) -> Tuple[float, float]:
-        """Median and 99th percentile of a deque, in one pass over it; NaN when empty."""
-        if not values:
-            return math.nan, math.nan
-        p50, p99 = np.percentile(np.fromiter(values, float, len(values)), (50, 99)).tolist()
-        return p50, p99

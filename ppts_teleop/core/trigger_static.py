@@ -6,14 +6,14 @@ Per channel j the held command u_j is replaced by tau_j(t) when
 |tau_j - u_j| < beta_j |u_j| + gamma_j at every evaluated instant (eq. 11).
 """
 
-from collections import deque
 import math
-from typing import Any, Deque, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.core.recent import Recent
 
 __all__ = ['EVENT_HISTORY', 'EventTrigger']
 
@@ -63,8 +63,8 @@ class EventTrigger:
         """Forget the held command and the event history."""
         self.u = np.zeros(self.n)
         self._started = False
-        self.event_times: List[Deque[float]] = [deque(maxlen=EVENT_HISTORY)
-                                                for _ in range(self.n)]
+        self.event_times = [Recent(EVENT_HISTORY) for _ in range(self.n)]
+        self._last_event = [-math.inf] * self.n   # s
         self._counts = [0] * self.n
         self._min_gap = [math.inf] * self.n    # s, over every event
         self.samples = 0
@@ -99,15 +99,16 @@ class EventTrigger:
         if True in fired:
             self.any_events += 1
             event_times, counts, min_gap = self.event_times, self._counts, self._min_gap
+            last = self._last_event
             t_event = float(t)
             for j, f in enumerate(fired):
                 if f:
                     u_l[j] = tau_l[j]  # eq. (9): u_j = tau_j(t_k)
-                    times = event_times[j]
-                    gap = t_event - times[-1] if times else math.inf
+                    gap = t_event - last[j]      # inf at the first event
                     if gap < min_gap[j]:
                         min_gap[j] = gap
-                    times.append(t_event)
+                    last[j] = t_event
+                    event_times[j].append(t_event)
                     counts[j] += 1
             self.u = np.array(u_l)
         if not self._static:   # the plain rule's _held does nothing
@@ -144,7 +145,7 @@ class EventTrigger:
         for times, gap in zip(self.event_times, self._min_gap):
             if len(times) > 1:   # the median over the last EVENT_HISTORY events
                 mins.append(gap)
-                meds.append(float(np.median(np.diff(np.fromiter(times, float, len(times))))))
+                meds.append(float(np.median(np.diff(times.values()))))
             else:
                 mins.append(float('nan'))
                 meds.append(float('nan'))

@@ -19,7 +19,6 @@ a command and fresh feedback are present; it is not restarted by stale data.
 joint_states is read from a raw subscription by the CDR codec (nodes/wire.py), cheaper than
 rclpy's conversion into a message (docs/performance.md); its type and QoS are unchanged.
 """
-from collections import deque
 import json
 import math
 
@@ -31,7 +30,8 @@ from ppts_teleop.core.deadline import DeadlineMonitor
 from ppts_teleop.core.keepalive import KEEPALIVE_LABEL
 from ppts_teleop.core.params.remote import SCHEMA
 from ppts_teleop.core.params.scara_sim import SCHEMA as SIM_SCHEMA
-from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
+from ppts_teleop.core.recent import Recent
+from ppts_teleop.core.remote_loop import RemoteLoop
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
@@ -90,7 +90,7 @@ class Remote(Node):
         self.closed_loop = None if hardware is None else ClosedLoop(
             hardware, self._lockstep_update, self.loop.dt, max_backlog=LOCKSTEP_CATCH_UP)
         self.last_wall_tick = None
-        self.tick_periods = deque(maxlen=20000)  # wall time between timer ticks (s)
+        self.tick_periods = Recent(20000)  # wall time between timer ticks (s)
         self._clock = self.get_clock()
         self._zero = [0.0, 0.0]
         self._codec = JointStateCodec(JOINT_NAMES)  # reads the raw joint_states
@@ -310,8 +310,7 @@ class Remote(Node):
         summary['feedback_publishers'] = 1 if self.state_sub is None else \
             self.count_publishers(self.state_sub.topic_name)
         if closed is not None:  # the loop's own periods are on the grid: the timer's here
-            summary['timer_period_p50'], summary['timer_period_p99'] = RunStats.p50_p99(
-                self.tick_periods)
+            summary['timer_period_p50'], summary['timer_period_p99'] = self.tick_periods.p50_p99()
         return summary
 
     def on_diagnostics(self, status):

@@ -54,7 +54,7 @@ def plot_fig2(run, path):
     plt = _plt()
     fig, (a, b) = plt.subplots(2, 1, figsize=(11, 7))
     for j, times in enumerate(run.trig.event_times):
-        times = np.asarray(times)
+        times = times.values()
         a.vlines(times, j + 0.6, j + 1.4, color=f'C{j}', lw=0.6)
         if times.size > 1:
             b.plot(times[1:], np.diff(times) * 1e3, '.', ms=3, color=f'C{j}',
