@@ -4,13 +4,14 @@ Time-varying output constraints: exponential decays and the bias transformation 
 A constraint lower_j(t) < e1_j < upper_j(t) on the tracking error is mapped to a symmetric one on
 z1 = e1 + delta_kc: |z1_j| < kc_j with kc_j = (upper_j - lower_j)/2 and
 delta_kc_j = -(upper_j + lower_j)/2.  The EBLF then keeps |z1| < kc (Euclidean norm).
-For exponential kc and delta_kc the bounds and delta_kc are evaluated by a compiled kernel
-(``compiled``, default: see ``core.numerics``); the NumPy expressions are the reference.
+For exponential kc and delta_kc the bounds are evaluated by a compiled kernel and delta_kc on
+floats, each joint's decay as the kernel computes it (``compiled``, default: see
+``core.numerics``); the NumPy expressions are the reference.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Any, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -204,11 +205,21 @@ class BiasTransformation:
 
     def delta_kc(self, t: float) -> Vector:
         """Evaluate delta_kc per joint at t (rad), numpy array."""
-        if self.compiled:
-            return _exp_delta(float(t), self._amp, self._rate, self._floor)
-        if self._exp:
+        if self._exp and not self.compiled:
             return self._amp * np.exp(-self._rate * t) + self._floor
         return np.array([d.value(t) for d in self._delta])
+
+    def delta_kc_values(self, t: float) -> List[float]:
+        """
+        Return :meth:`delta_kc` as a list of floats.
+
+        On the compiled path each joint's ``value(t)``: amp exp(-rate t) + floor on floats, the
+        arithmetic of the kernels (the same bits; test_numerics checks it against
+        ``_exp_bounds``), without a kernel call and an array.
+        """
+        if self._exp and not self.compiled:
+            return self.delta_kc(t).tolist()      # the NumPy reference
+        return [d.value(t) for d in self._delta]
 
     def delta_kc_d1(self, t: float) -> Vector:
         """Return d delta_kc / dt per joint."""
@@ -301,15 +312,6 @@ class _MinOf:
 
     def d3(self, t):
         return self._arg(t).d3(t)
-
-
-@kernel
-def _exp_delta(t, amp, rate, floor):
-    """delta_kc_j(t) = amp_j exp(-rate_j t) + floor_j (the reference: ``delta_kc``)."""
-    out = np.empty(amp.shape[0])
-    for j in range(amp.shape[0]):
-        out[j] = amp[j] * math.exp(-rate[j] * t) + floor[j]
-    return out
 
 
 @kernel

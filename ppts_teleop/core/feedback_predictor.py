@@ -117,11 +117,18 @@ class FeedbackPredictor:
             start, tau = applied, np.asarray(u, dtype=float)
         if t > start:
             spans.append((t - start, tau))
-        if self._k is None:
+        k = self._k
+        if k is None:
             for span, tau in spans:
                 q, v = self.integrate(q, v, tau, span)
             return q, v
-        x = (*q_l, *v_l)                 # the compiled path on floats, one array pair at the end
+        (q1, q2), (v1, v2) = q_l, v_l    # the compiled path on floats, one array pair at the end
+        max_step = self.max_step
         for span, tau in spans:
-            x = self._integrate2(x, tau.tolist(), span)
-        return np.array(x[:2]), np.array(x[2:])
+            u1, u2 = tau.tolist()
+            if 0.0 < span <= max_step:   # one step (what _steps gives, without its call)
+                q1, q2, v1, v2 = midpoint2(k, q1, q2, v1, v2, u1, u2, span, 1)
+            else:
+                n, h = self._steps(span)
+                q1, q2, v1, v2 = midpoint2(k, q1, q2, v1, v2, u1, u2, h, n)
+        return np.array((q1, q2)), np.array((v1, v2))

@@ -47,6 +47,7 @@ from typing import Any, Deque, Dict, Optional, Tuple
 
 from filterpy.kalman import KalmanFilter
 import numpy as np
+from numpy.linalg import _umath_linalg   # the LAPACK inverse np.linalg.inv calls
 import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
@@ -69,6 +70,22 @@ Vector = npt.NDArray[np.float64]
 _Snapshot = Tuple[float, Vector, Vector]
 # (stamp, side, z, snapshot) of a fused sample; snapshot None: the sample started the filter
 _Entry = Tuple[float, str, Vector, Optional[_Snapshot]]
+
+
+def _inv(S: Vector) -> Any:
+    """
+    Return S^-1 of the update's 3x3 S = H P H' + R.
+
+    ``np.linalg.inv``'s own LAPACK call (gesv on the identity, the same bits) without its
+    checks and error state (4 of its 6 us).
+
+    S is symmetric positive definite (R = r^2 I > 0); for a singular one LAPACK fails (NaN, a
+    RuntimeWarning) and ``np.linalg.inv`` raises LinAlgError as before.
+    """
+    inverse = _umath_linalg.inv(S, signature='d->d')
+    if not math.isfinite(inverse.item(0)):   # (LAPACK failed: every entry NaN)
+        return np.linalg.inv(S)
+    return inverse
 
 
 def _vec3(name: str, value: Any) -> Tuple[float, ...]:
@@ -141,6 +158,7 @@ class HandFusion:
         # F and Q of the filter, rewritten in place for each step dt (filterpy's predict()
         # reads them and keeps neither)
         self._kf.F, self._kf.Q = _I6.copy(), np.zeros((6, 6))
+        self._kf.inv = _inv       # filterpy's hook for S^-1 (default np.linalg.inv)
         self.reset()
 
     def reset(self) -> None:
@@ -236,7 +254,9 @@ class HandFusion:
         """Predict the filter to ``stamp`` and update it with ``z`` of ``side``."""
         kf = self._kf
         assert self._t is not None, 'fused before the filter started'
-        snapshot = (self._t, kf.x.copy(), kf.P.copy())
+        # filterpy's predict() and update() assign new x and P arrays, never write into the
+        # old ones: the snapshot keeps those (a copy each cost 1 us a sample)
+        snapshot = (self._t, kf.x, kf.P)
         dt = stamp - self._t
         if dt > 0.0:
             self._F(dt, kf.F)

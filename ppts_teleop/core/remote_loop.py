@@ -58,6 +58,13 @@ def _box(values: Sequence[float]) -> Tuple[float, float, float, float]:
     return x_min, x_max, y_min, y_max
 
 
+def _flat(x: Any) -> np.ndarray:
+    """Return ``x`` as a flat float array (a flat float array as it is, no new view)."""
+    if type(x) is np.ndarray and x.ndim == 1 and x.dtype == np.float64:
+        return x
+    return np.asarray(x, dtype=float).reshape(-1)
+
+
 def _two_finite(x: np.ndarray) -> bool:
     """Tell whether the flat array ``x`` holds two finite values."""
     if x.size != 2:
@@ -245,14 +252,13 @@ class RemoteLoop:
         Returns False (and counts it) for a state that is not two finite values each.
         """
         self.observe(now)
-        x1 = np.asarray(x1, dtype=float).reshape(-1)
-        x2 = np.asarray(x2, dtype=float).reshape(-1)
+        x1, x2 = _flat(x1), _flat(x2)
         if not _two_finite(x1) or not _two_finite(x2):
             self.stats.feedback_rejected += 1
             return False
         self.x1, self.x2 = x1, x2
         self.feedback_stamp = stamp
-        effort = None if effort is None else np.asarray(effort, dtype=float).reshape(-1)
+        effort = None if effort is None else _flat(effort)
         self.feedback_effort = (effort if effort is not None and _two_finite(effort)
                                 else self.trigger.u.copy())
         self.watchdog.feedback(now)
@@ -303,14 +309,17 @@ class RemoteLoop:
         step = self.controller.step(t, x1, x2, ref)
         self.stats.control_periods += 1
         self.ref_history.append((self.reference.t, ref.x1d.tolist(), ref.dx1d.tolist()))
-        u, fired = self.trigger.update(t, step.tau)
+        u, fired_l = self.trigger.offer(t, step.tau)   # (update with fired a list)
         self.controller.applied(u)
-        tick.step, tick.u, tick.fired = step, u, fired
-        tick.publish = publish = True in fired.tolist()
+        tick.step, tick.u, tick.fired = step, u, np.array(fired_l)
+        tick.publish = publish = True in fired_l
         if publish:
             self.sent.append((now, u.copy()))
             self.stats.commands_sent += 1
-            self.trigger_totals += fired
+            totals = self.trigger_totals
+            for j, f in enumerate(fired_l):   # (an in-place += of the bools cost 1 us)
+                if f:
+                    totals[j] += 1
             self.keepalive.sent(now)
             self._record_latency(now, decision)
         return self._keep_alive(now, tick)
@@ -365,7 +374,7 @@ class RemoteLoop:
         (r1, r2), (dr1, dr2) = x1d, dx1d
         bt = self.controller.bt   # the kc / delta_kc form (PracticalConfig.constraint)
         kc = bt.kc(ts)
-        d1, d2 = bt.delta_kc(ts).tolist()
+        d1, d2 = bt.delta_kc_values(ts)
         (q1, q2), (v1, v2) = x1.tolist(), x2.tolist()
         e1 = q1 - (r1 + dr1 * h)   # e1 against the reference at s, first order
         e2 = q2 - (r2 + dr2 * h)

@@ -92,9 +92,8 @@ class TeleopPipeline:
         self._k_sample = 0
         self._base = 0.0
         self._next_master = self.master.period
-        self._t_rows = np.empty(0)                       # per period traces (run)
-        self._row_arrays: List[np.ndarray] = []
-        self._n_rows = 0
+        self._t_rows: List[float] = []                   # per period traces (run)
+        self._rows: List[float] = []                     # _ROWS' two values each, flat
         self._events: Tuple[List[float], List[np.ndarray]] = ([], [])
 
     def _update(self, now: float, reading: Optional[JointReading]) -> Optional[np.ndarray]:
@@ -125,14 +124,13 @@ class TeleopPipeline:
             self._events[0].append(tick.t)
             self._events[1].append(command)   # a new array: kept as sent
         if tick.step is not None and tick.ref is not None:
-            step, k = tick.step, self._n_rows
+            step = tick.step
             u = command if command is not None else self.hardware.command
-            self._t_rows[k] = tick.t
-            row = self._row_arrays
-            for out, value in zip(row, (remote.x1, remote.x2, tick.ref.x1d, step.e1, step.e2,
-                                        step.z1, step.lower, step.upper, u)):
-                out[k] = value
-            self._n_rows = k + 1
+            self._t_rows.append(tick.t)
+            self._rows.extend((*remote.x1.tolist(), *remote.x2.tolist(),
+                               *tick.ref.x1d.tolist(), *step.e1.tolist(), *step.e2.tolist(),
+                               *step.z1.tolist(), *step.lower.tolist(), *step.upper.tolist(),
+                               *u.tolist()))   # the order of _ROWS
         return command
 
     def run(self, samples: Sequence[HandSample], t_end: Optional[float] = None) -> ReplayResult:
@@ -149,17 +147,15 @@ class TeleopPipeline:
         if t_end is None:
             t_end = samples[-1].arrival - self._base + self.relay.delay + 1.0
         n_steps = int(math.floor(t_end / self.dt + 1e-9))
-        self._t_rows = np.empty(n_steps)
-        self._row_arrays = [np.empty((n_steps, 2)) for _ in _ROWS]
-        self._n_rows = 0
+        self._t_rows, self._rows = [], []
         self._events = ([], [])
         step = self.loop.step
         dt = self.dt
         for k in range(1, n_steps + 1):
             step(k * dt)
-        m = self._n_rows
-        arrays = {'t': self._t_rows[:m]}
-        arrays.update((name, rows[:m]) for name, rows in zip(_ROWS, self._row_arrays))
+        rows = np.array(self._rows, dtype=float).reshape(-1, len(_ROWS), 2)
+        arrays = {'t': np.array(self._t_rows, dtype=float)}
+        arrays.update((name, np.ascontiguousarray(rows[:, j])) for j, name in enumerate(_ROWS))
         tool = self.remote.scara.fk_many(arrays['q'])
         tool_d = self.remote.scara.fk_many(arrays['x1d'])
         event_t, event_u = self._events

@@ -313,8 +313,16 @@ def test_constraint_kernels_agree_with_the_reference():
         assert _close(a, b)
     for t in ts[::7]:
         assert _close(fast.delta_kc(t), ref.delta_kc(t))
+        assert fast.delta_kc_values(t) == fast.delta_kc(t).tolist()
+        assert _close(np.array(ref.delta_kc_values(t)), ref.delta_kc(t))
         for a, b in zip(fast.bounds(t), ref.bounds(t)):
             assert _close(a, b)
+    # the scalar kc and delta_kc of the compiled path are the kernel's arithmetic, to the bit
+    for t in np.linspace(0.0, 40.0, 4001):
+        lower, upper = fast.bounds(t)
+        kc, delta = fast.kc(t), fast.delta_kc_values(t)
+        assert lower.tolist() == [-kc - d for d in delta]
+        assert upper.tolist() == [kc - d for d in delta]
 
 
 def test_the_switch(monkeypatch):
@@ -338,7 +346,7 @@ def test_every_kernel_is_cached_on_disk():
     numerics.warm_up()
     kernels = [dynamics2.midpoint2, dynamics2.rk4_run2, dynamics2.rk4_step2,
                controller_kernel.practical_step2, constraints._exp_bounds,
-               constraints._exp_delta, reference_generator._filter_step]
+               reference_generator._filter_step]
     for fn in kernels:
         assert fn.nopython_signatures, fn                   # compiled in nopython mode
         assert type(fn._cache).__name__ == 'FunctionCache', fn
