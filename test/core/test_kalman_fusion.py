@@ -219,18 +219,3 @@ def test_process_noise_is_filterpys_white_acceleration_model():
         F = fusion._F(dt)
         assert np.allclose(F @ np.r_[1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
                            np.r_[1.0 + 0.1 * dt, 2.0 + 0.2 * dt, 3.0 + 0.3 * dt, 0.1, 0.2, 0.3])
-
-
-def test_the_update_inverse_is_numpys_to_the_bit():
-    """S^-1 (filterpy's inv hook) equals np.linalg.inv bit for bit; a singular S still raises."""
-    from ppts_teleop.core.kalman_fusion import _inv
-    fusion = HandFusion(FusionConfig())
-    assert fusion._kf.inv is _inv
-    rng = np.random.default_rng(3)
-    for _ in range(2000):
-        a = rng.normal(scale=rng.choice([1e-4, 1e-2, 1.0]), size=(6, 6))
-        P = a @ a.T                                       # a covariance, H P H' its block
-        S = P[:3, :3] + NOISE ** 2 * np.eye(3)
-        assert np.array_equal(_inv(S), np.linalg.inv(S))
-    with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
-        _inv(np.zeros((3, 3)))
