@@ -47,7 +47,6 @@ from typing import Any, Deque, Dict, Optional, Tuple
 
 from filterpy.kalman import KalmanFilter
 import numpy as np
-from numpy.linalg import _umath_linalg   # the LAPACK inverse np.linalg.inv calls
 import numpy.typing as npt
 
 from ppts_teleop.core.errors import ConfigError, DomainError
@@ -70,22 +69,6 @@ Vector = npt.NDArray[np.float64]
 _Snapshot = Tuple[float, Vector, Vector]
 # (stamp, side, z, snapshot) of a fused sample; snapshot None: the sample started the filter
 _Entry = Tuple[float, str, Vector, Optional[_Snapshot]]
-
-
-def _inv(S: Vector) -> Any:
-    """
-    Return S^-1 of the update's 3x3 S = H P H' + R.
-
-    ``np.linalg.inv``'s own LAPACK call (gesv on the identity, the same bits) without its
-    checks and error state (4 of its 6 us).
-
-    S is symmetric positive definite (R = r^2 I > 0); for a singular one LAPACK fails (NaN, a
-    RuntimeWarning) and ``np.linalg.inv`` raises LinAlgError as before.
-    """
-    inverse = _umath_linalg.inv(S, signature='d->d')
-    if not math.isfinite(inverse.item(0)):   # (LAPACK failed: every entry NaN)
-        return np.linalg.inv(S)
-    return inverse
 
 
 def _vec3(name: str, value: Any) -> Tuple[float, ...]:
@@ -158,7 +141,6 @@ class HandFusion:
         # F and Q of the filter, rewritten in place for each step dt (filterpy's predict()
         # reads them and keeps neither)
         self._kf.F, self._kf.Q = _I6.copy(), np.zeros((6, 6))
-        self._kf.inv = _inv       # filterpy's hook for S^-1 (default np.linalg.inv)
         self.reset()
 
     def reset(self) -> None:
