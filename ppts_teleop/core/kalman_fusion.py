@@ -236,7 +236,9 @@ class HandFusion:
         """Predict the filter to ``stamp`` and update it with ``z`` of ``side``."""
         kf = self._kf
         assert self._t is not None, 'fused before the filter started'
-        snapshot = (self._t, kf.x.copy(), kf.P.copy())
+        # filterpy's predict() and update() assign new x and P arrays, never write into the
+        # old ones: the snapshot keeps those (a copy each cost 1 us a sample)
+        snapshot = (self._t, kf.x, kf.P)
         dt = stamp - self._t
         if dt > 0.0:
             self._F(dt, kf.F)
