@@ -5,6 +5,8 @@ PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMPS := .stamps
+# The set-up's stamp lives in the venv: a removed .venv/ is set up again.
+INSTALLED := $(VENV)/.installed
 # The venv is itself an ament prefix (the ros-jazzy-* wheels install there).
 ROS_ENV := export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source install/setup.bash;
 
@@ -12,8 +14,7 @@ ROS_ENV := export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source install/setup.ba
 
 all: build
 
-$(STAMPS)/venv: requirements.txt
-	@mkdir -p $(STAMPS)
+$(INSTALLED): requirements.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
 	  echo "make: '$(PYTHON) -m venv' failed: Python 3.11 with its venv module is needed" \
 	       "(Debian: the python3.11-venv package; or PYTHON=/path/to/python3.11 make ...)"; exit 1; }
@@ -21,13 +22,13 @@ $(STAMPS)/venv: requirements.txt
 	@touch $@
 
 # --symlink-install: edits to Python files are live; rebuild only when the package layout changes.
-$(STAMPS)/build: $(STAMPS)/venv package.xml setup.py setup.cfg $(wildcard config/*.yaml) $(wildcard config/*.xml) $(wildcard ppts_teleop/urdf/*.urdf) $(wildcard launch/*.py) $(wildcard ppts_teleop/*/)
+$(STAMPS)/build: $(INSTALLED) package.xml setup.py setup.cfg $(wildcard config/*.yaml) $(wildcard config/*.xml) $(wildcard ppts_teleop/urdf/*.urdf) $(wildcard launch/*.py) $(wildcard ppts_teleop/*/)
 	export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source $(VENV)/bin/activate; \
 	  mkdir -p $(STAMPS); flock $(STAMPS)/build.lock colcon build --symlink-install --event-handlers console_cohesion- summary- > $(STAMPS)/build.log 2>&1 \
 	  || { cat $(STAMPS)/build.log; exit 1; }
 	@touch $@
 
-setup: $(STAMPS)/venv
+setup: $(INSTALLED)
 build: $(STAMPS)/build
 
 # The main job: the whole teleoperation graph, recorded, with a report in report/.
