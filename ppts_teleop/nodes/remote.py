@@ -220,7 +220,7 @@ class Remote(Node):
         now = self._now()
         deadlines = self.deadlines
         if self.loop.observe(now):   # the clock jumped: the timer's grid starts again
-            deadlines.due = now
+            deadlines.restart(now)
         if deadlines.due is None:   # first tick: it serves the grid point at or before now
             dt = self.loop.dt
             deadlines.due = self._timer_start + dt * math.floor(
@@ -304,6 +304,9 @@ class Remote(Node):
         summary['lockstep_late_periods'] = 0 if closed is None else closed.late_periods
         summary['lockstep_dropped_periods'] = 0 if closed is None else closed.dropped_periods
         summary['deadline_misses'] = self.deadlines.misses
+        # Periods started > 10 ms after the one before, and the longest such gap (s).
+        summary['control_stalls'] = self.deadlines.stalls
+        summary['control_gap_max'] = self.deadlines.gap_max
         summary['timer_undue'] = self.timer.undue   # clock_timer.py
         # More than one publisher on an input (a second master or simulator): reported.
         summary['command_publishers'] = self.count_publishers(self.pose_sub.topic_name)

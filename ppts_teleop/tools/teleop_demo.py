@@ -281,7 +281,8 @@ def run(args, placement=None, robot_first=False):
                            until=stop_wall)
     print(f'[teleop_demo] report: {out / "summary.md"}')
     for key in ('layout', 'z1_max_after_T', 'eps_bound', 'constraint_violations',
-                'commands_sent', 'control_periods', 'deadline_misses', 'hand_dropouts',
+                'commands_sent', 'control_periods', 'deadline_misses', 'control_stalls',
+                'control_gap_max', 'hand_dropouts',
                 'relay_delay_p50', 'relay_delay_p99', 'e2e_latency_p50', 'e2e_latency_p99',
                 'cpu_cores_total', 'cpu_cores'):
         print(f'  {key}: {summary.get(key)}')

@@ -94,7 +94,8 @@ def figures(topics, statuses=None, duration=None, run_info=None, until=None):
     out = {key: remote.get(key) for key in (
         'z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'e2e_latency_p50',
-        'e2e_latency_p99', 'T', 'deadline_misses', 'keepalive_commands')}
+        'e2e_latency_p99', 'T', 'deadline_misses', 'control_stalls', 'control_gap_max',
+        'keepalive_commands')}
     out['hand_dropouts'] = _number(last_diagnostic(topics, 'master', 'hand_dropouts', until),
                                    int)
     # The relay's own release - arrival (its recent window), beside the recorder's view above.
@@ -197,6 +198,8 @@ def write_markdown(out, fig):
         ('device sample → effort command p50 (s)', 'e2e_latency_p50'),
         ('device sample → effort command p99 (s)', 'e2e_latency_p99'),
         ('control periods started > half a period late', 'deadline_misses'),
+        ('control stalls (a period started > 10 ms after the one before)', 'control_stalls'),
+        ('longest time between two control periods (s)', 'control_gap_max'),
         ('hand dropouts (hand-timeout events in the master)', 'hand_dropouts'),
         ('CPU of the whole stack (cores)', 'cpu_cores_total'),
     ]

@@ -39,3 +39,28 @@ def test_period_must_be_positive():
     """A zero period is refused."""
     with pytest.raises(ValueError):
         DeadlineMonitor(0.0)
+
+
+def test_a_gap_longer_than_the_stall_threshold_is_a_stall():
+    """Starts more than 10 ms apart are stalls; the longest gap is kept; on-time ticks are none."""
+    monitor = DeadlineMonitor(0.001)
+    t = 0.0
+    for gap in [0.001] * 50 + [0.035] + [0.001] * 5 + [0.012, 0.009, 0.001]:
+        t += gap
+        monitor.tick(t)
+    assert monitor.stalls == 2
+    assert monitor.gap_max == pytest.approx(0.035)
+
+
+def test_a_clock_jump_is_no_stall():
+    """A restart (the clock jumped forward or back) and a jump back leave the stall count alone."""
+    monitor = DeadlineMonitor(0.001)
+    for k in range(10):
+        monitor.tick(1.0 + 0.001 * k)
+    monitor.restart(6.0)
+    monitor.tick(6.0)
+    monitor.tick(6.001)
+    monitor.tick(2.0)             # back, unannounced: the grid restarts
+    monitor.tick(2.001)
+    assert monitor.stalls == 0
+    assert monitor.gap_max == pytest.approx(0.001)

@@ -40,7 +40,8 @@ def run(demo):
 KEYS = ['z1_max_after_T', 'e1_max_after_T', 'e2_max_after_T', 'eps_bound',
         'constraint_violations', 'commands_sent', 'control_periods', 'relay_delay_p50',
         'relay_delay_p99', 'e2e_latency_p50', 'e2e_latency_p99', 'deadline_misses',
-        'hand_dropouts', 'cpu_cores_total', 'keepalive_commands', 'keepalive_commands_recorded']
+        'control_stalls', 'control_gap_max', 'hand_dropouts', 'cpu_cores_total',
+        'keepalive_commands', 'keepalive_commands_recorded']
 
 
 @pytest.mark.slow
