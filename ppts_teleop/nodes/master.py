@@ -31,6 +31,7 @@ from ppts_teleop.core.master_loop import MasterLoop
 from ppts_teleop.core.params.master import SCHEMA
 from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import ERROR, FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.log_throttle import LogThrottle
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 from ppts_teleop.nodes.taken import never_called, served, take_all, Taken
@@ -49,6 +50,8 @@ class Master(Node):
 
     def __init__(self):
         super().__init__('master')
+        # A stalled reception hands over its backlog at once: one line per 5 s and hand.
+        self._log_dropped = {side: LogThrottle(5.0) for side in ('left', 'right')}
         config = declare_params(self, SCHEMA)
         self.loop = MasterLoop(config)
         self.fusion = self.loop.fusion
@@ -115,10 +118,10 @@ class Master(Node):
             p, stamp = msg.pose.position, msg.header.stamp
             fields = ((stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9, (p.x, p.y, p.z))
         t, position = fields                        # stamp as rclpy Time, in s
-        if not self.loop.on_sample(side, t, position):
+        if not self.loop.on_sample(side, t, position) and self._log_dropped[side].due():
             self.get_logger().warning(
                 f'{side} sample dropped (non-finite, out of order or too late): '
-                f'{self.fusion.counters[side]}', throttle_duration_sec=5.0)
+                f'{self.fusion.counters[side]}')
 
     @property
     def subscriptions(self):

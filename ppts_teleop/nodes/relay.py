@@ -30,6 +30,7 @@ from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.relay import LINK_FIELDS, SCHEMA
 from ppts_teleop.core.relay_loop import IDLE_PERIOD, RelayLoop
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.log_throttle import LogThrottle
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
@@ -80,6 +81,7 @@ class Relay(Node):
 
     def __init__(self):
         super().__init__('relay')
+        self._log_types = LogThrottle(10.0)   # log_throttle.py
         config = declare_params(self, SCHEMA, on_change=self.on_parameters, extra_check=_types)
         self.link = RelayLoop(config)
         self.line = self.link.line
@@ -141,8 +143,8 @@ class Relay(Node):
                 continue
             found = known[topic]
             if len(found) != 1:
-                self.get_logger().error(f'{topic} has several types {found}: set types',
-                                        throttle_duration_sec=10.0)
+                if self._log_types.due():
+                    self.get_logger().error(f'{topic} has several types {found}: set types')
                 continue
             self._connect(i, found[0])
         if all(self.subs):

@@ -35,6 +35,7 @@ from ppts_teleop.core.remote_loop import RemoteLoop, RunStats
 from ppts_teleop.core.watchdog import WatchdogState
 from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.log_throttle import LogThrottle
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 from ppts_teleop.nodes.wire import joint_state_image
@@ -109,6 +110,9 @@ class Remote(Node):
         self._names = None                    # joint_states name order seen last ...
         self._index = [0, 1]                  # ... and the indices of JOINT_NAMES in it
         self.state_decimation = p.state_decimation
+        # Warnings of the per-message paths, at most one a second each (log_throttle.py).
+        self._log_clamped, self._log_dropped, self._log_rejected, self._log_stale = (
+            LogThrottle(1.0) for _ in range(4))
         self.poses_received = 0      # input counts, read by the diagnostics' rate checks
         self.states_received = 0
         self.state_sub = None if hardware is not None else self.create_subscription(
@@ -158,14 +162,12 @@ class Remote(Node):
         result = self.loop.on_pose(now, self._seconds(msg.header.stamp),
                                    [position.x, position.y, position.z])
         stats = self.loop.stats
-        if result.clamped:
-            self.get_logger().warn(f'command {result.reason} ({stats.ik_clamps} so far)',
-                                   throttle_duration_sec=1.0)
-        if not result.accepted:
+        if result.clamped and self._log_clamped.due():
+            self.get_logger().warn(f'command {result.reason} ({stats.ik_clamps} so far)')
+        if not result.accepted and self._log_dropped.due():
             self.get_logger().warn(
                 f'dropped command pose: {result.reason} ({stats.nan_drops} non-finite, '
-                f'{stats.out_of_order} out of order, {stats.duplicates} repeated so far)',
-                throttle_duration_sec=1.0)
+                f'{stats.out_of_order} out of order, {stats.duplicates} repeated so far)')
 
     def _enable_subscription(self, topic, button):
         """Subscribe to the enable input (Bool, or a Joy button), if one is configured."""
@@ -203,9 +205,9 @@ class Remote(Node):
             x1 = x2 = [math.nan]
             effort = None
         stamp = msg.sec + 1e-9 * msg.nanosec - self.epoch
-        if not self.loop.on_feedback(now, stamp, x1, x2, effort):
-            self.get_logger().warn('rejected joint state (names or values)',
-                                   throttle_duration_sec=1.0)
+        if not self.loop.on_feedback(now, stamp, x1, x2, effort) and \
+                self._log_rejected.due():
+            self.get_logger().warn('rejected joint state (names or values)')
 
     def on_control(self):
         """One control period: watchdog, reference, controller, trigger, publish on events."""
@@ -248,8 +250,8 @@ class Remote(Node):
         tick = self.loop.control(now)
         if tick.send_zero:
             self._publish_effort(self._zero)
-            self.get_logger().warn('joint_states stale: published zero effort, holding',
-                                   throttle_duration_sec=1.0)
+            if self._log_stale.due():
+                self.get_logger().warn('joint_states stale: published zero effort, holding')
         if tick.started is not None:
             self.get_logger().info(
                 f'tracking started: PPTS t0 = now, |z1(0)| = {tick.started:.4f} rad')

@@ -28,6 +28,7 @@ from ppts_teleop.core.robot_model import RobotModel, urdf_path
 from ppts_teleop.core.sim_hardware import SimHardware
 from ppts_teleop.nodes.clock_timer import ClockTimer
 from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
+from ppts_teleop.nodes.log_throttle import LogThrottle
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
 
@@ -49,6 +50,7 @@ class ScaraSim(Node):
 
     def __init__(self, driven=False):
         super().__init__('scara_sim')
+        self._log_rejected = LogThrottle(1.0)   # log_throttle.py
         p = declare_params(self, SCHEMA, on_change=self.on_parameters,
                            known=REMOTE_SCHEMA.by_name if driven else ())
         self.model = RobotModel.from_urdf(urdf_path(p.urdf))
@@ -94,11 +96,10 @@ class ScaraSim(Node):
 
     def on_command(self, msg):
         """Hold a finite torque command of the right length from its arrival on, else count it."""
-        if not self.hardware.write(msg.data, at=self._now()):
+        if not self.hardware.write(msg.data, at=self._now()) and self._log_rejected.due():
             self.get_logger().warn(
                 f'rejected effort command {list(msg.data)} (need {self.model.nq} finite '
-                f'values); {self.hardware.stats["commands_rejected"]} so far',
-                throttle_duration_sec=1.0)
+                f'values); {self.hardware.stats["commands_rejected"]} so far')
 
     def on_tick(self):
         """Integrate the plant up to the clock's now and publish the state."""
