@@ -8,6 +8,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import harness  # noqa: E402, I100
+from ppts_teleop.tools.teleop_demo import TRANSPORTS, TRANSPORTS_ENV  # noqa: E402, I100
 
 # Every ROS participant this test process or its children create stays on this machine, on a
 # domain that no other concurrent run holds.
@@ -15,6 +16,8 @@ _DOMAIN = harness.claim_domain()
 os.environ['ROS_DOMAIN_ID'] = str(_DOMAIN.domain_id)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+# The transports the demo gives its graph on one host (teleop_demo.py: no shared memory).
+os.environ.setdefault(TRANSPORTS_ENV, TRANSPORTS)
 
 
 def pytest_configure(config):

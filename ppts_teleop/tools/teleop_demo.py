@@ -9,6 +9,10 @@ with SIGINT, and writes ``DIR/summary.md``, ``DIR/summary.json`` and PNG plots f
 ``--composed`` runs ``remote_composed`` (the plant in the remote's process) instead;
 ``--executor single`` the nodes on rclpy's SingleThreadedExecutor instead of the EventsExecutor.
 The CPU time of every process is read from /proc over the run (``cpu_cores`` in summary.json).
+On one host the graph's DDS runs over UDPv4 loopback only (``--transports``, Fast DDS's
+``FASTDDS_BUILTIN_TRANSPORTS``): its shared-memory transport opens a peer's port in the
+sending thread, and that open waited 333 ms for the port's health check, in the remote's
+control callback (docs/performance.md, "Stalls of the remote").
 """
 import argparse
 import json
@@ -32,6 +36,11 @@ BACKGROUND = 15
 REALTIME_PRIORITY = 10
 # remote_composed: joint_states (not the control path there) every 10th control period.
 OBSERVATION_DECIMATION = 10
+
+# Fast DDS's built-in transports of the graph on one host (--transports): UDPv4 only, no
+# shared memory (module doc). Fast DDS reads the choice from this variable.
+TRANSPORTS_ENV = 'FASTDDS_BUILTIN_TRANSPORTS'
+TRANSPORTS = 'UDPv4'
 
 # CPU is measured from this many seconds into the motion (the devices' start-up left out).
 CPU_FROM = 2.0
@@ -75,6 +84,11 @@ def parse_args(argv):
     parser.add_argument('--remote-param', action='append', default=[], metavar='NAME:=VALUE',
                         help='override a parameter of the remote, nested names dotted '
                         '(controller.budget2:=0.2, trigger.beta:=[0.3,0.3]; repeatable)')
+    parser.add_argument('--transports', default=None, metavar='KIND',
+                        help=f'Fast DDS built-in transports of the graph on one host, as '
+                        f'{TRANSPORTS_ENV} takes them (DEFAULT: UDPv4 and shared memory; default: '
+                        f'${TRANSPORTS_ENV} if set, else {TRANSPORTS}); the two-host runs use '
+                        f'their XML profiles')
     parser.add_argument('--two-host', action='store_true',
                         help='operator and robot side in two network namespaces joined by a '
                         'veth pair, DDS by unicast across it (needs root; see two_host.py)')
@@ -227,6 +241,8 @@ def run(args, placement=None, robot_first=False):
     env = dict(os.environ)
     if args.executor:
         env[EXECUTOR_ENV] = args.executor
+    if placement is None:   # one host (the two-host runs place each side with its profile)
+        env[TRANSPORTS_ENV] = args.transports or env.get(TRANSPORTS_ENV) or TRANSPORTS
     graph = Graph(out / 'logs', env=env, placement=placement)
     progress = None
     interrupted = False
@@ -272,6 +288,7 @@ def run(args, placement=None, robot_first=False):
         return 1
     run_info = {'layout': 'composed' if args.composed else 'separate',
                 'executor': env.get(EXECUTOR_ENV, 'events'),
+                'dds_transports': env.get(TRANSPORTS_ENV, 'DEFAULT'),
                 'realtime_priority': args.realtime_priority}
     if 'after' in cpu:
         shares = cpu_shares(cpu['before'], cpu['after'], cpu['t1'] - cpu['t0'])

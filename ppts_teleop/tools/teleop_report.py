@@ -205,7 +205,8 @@ def write_markdown(out, fig):
     ]
     lines = ['# Teleoperation run', '',
              f"Run of {_fmt(fig.get('duration'))} s, {fig.get('layout', '?')} layout, "
-             f"{fig.get('executor', '?')} executor; settling time T = {_fmt(fig.get('T'))} s. "
+             f"{fig.get('executor', '?')} executor, DDS over {fig.get('dds_transports', '?')}; "
+             f"settling time T = {_fmt(fig.get('T'))} s. "
              'Guarantees are stated on z1 = e1 + Δkc (Theorem 1 bounds z1, not e1).', '',
              '| figure | value |', '|---|---|']
     lines += [f'| {label} | {_fmt(fig.get(key))} |' for label, key in rows]

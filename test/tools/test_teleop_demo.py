@@ -51,6 +51,7 @@ def test_every_node_exits_zero_and_the_report_is_complete(demo):
     out, summary, _ = demo
     assert summary['layout'] == 'separate'
     assert summary['executor'] == 'events'
+    assert summary['dds_transports'] == 'UDPv4'   # conftest: the demo's own default
     assert set(summary['exit_statuses']) == SEPARATE
     assert set(summary['exit_statuses'].values()) == {0}
     for key in KEYS:
