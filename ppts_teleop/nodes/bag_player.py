@@ -291,7 +291,18 @@ class _Progress:
 
 
 def main(args=None):
-    """Entry point of ``ros2 run ppts_teleop bag_player``."""
+    """
+    Entry point of ``ros2 run ppts_teleop bag_player``.
+
+    Ctrl-C at any point, rclpy's start-up included, ends it with 0 and no traceback.
+    """
+    try:
+        _play(args)
+    except KeyboardInterrupt:
+        sys.exit(0)
+
+
+def _play(args):
     argv, args = split_ros_args(args if args is not None else sys.argv)
     options = parse_args(argv)
     try:
@@ -299,14 +310,16 @@ def main(args=None):
     except BagError as exc:
         print(f'[ERROR] {exc}', file=sys.stderr, flush=True)
         sys.exit(1)
-    except KeyboardInterrupt:
-        sys.exit(0)
     for name, wanted in (('--topics', options.topics),
                          ('--exclude-topics', options.exclude_topics)):
         unknown = sorted(set(wanted or ()) - set(bag.topics) - set(bag.skipped))
         if unknown:
             print(f'[WARN] {name}: not in {options.bag}: {unknown}', flush=True)
-    rclpy.init(args=args + _remap_args(options.remap))
+    try:
+        rclpy.init(args=args + _remap_args(options.remap))
+    except KeyboardInterrupt:   # Ctrl-C while rclpy starts: nothing played (main() exits 0)
+        bag.close()
+        raise
     player = keyboard = progress = None
     executor = SingleThreadedExecutor()
     stop = threading.Event()

@@ -221,3 +221,30 @@ def test_skips_uninstalled_types_plays_legacy_names_and_single_files(start, tmp_
             assert 'Playback finished: 25 messages' in out
         else:
             assert 'Playback finished: 30 messages' in out
+
+
+def test_ctrl_c_while_rclpy_starts_ends_with_0_and_no_traceback(tmp_path, monkeypatch, capsys):
+    """SIGINT during rclpy.init (a slow start on a busy machine): exit 0, the bag closed."""
+    import rclpy
+    from ppts_teleop.nodes import bag_player
+
+    path = tmp_path / 'b'
+    make_bag(path)
+    closed = []
+    real_open = bag_player.open_checked
+
+    def open_checked(folder):
+        bag = real_open(folder)
+        close = bag.close
+        bag.close = lambda: (closed.append(True), close())
+        return bag
+
+    def interrupted_init(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bag_player, 'open_checked', open_checked)
+    monkeypatch.setattr(rclpy, 'init', interrupted_init)
+    with pytest.raises(SystemExit) as ended:
+        bag_player.main(['bag_player', str(path)])
+    assert ended.value.code == 0 and closed == [True]
+    assert 'Traceback' not in capsys.readouterr().err
