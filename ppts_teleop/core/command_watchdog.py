@@ -95,6 +95,8 @@ class CommandWatchdog:
         self.braking = False
         self.timeouts = 0                   # times braking began after a valid command
         self.effort = np.zeros(nq)          # the brake effort of the last braking step (N m)
+        self._args_of: Optional[BrakeConfig] = None   # kernel_args() is for this config
+        self._args = np.empty(0)
 
     @property
     def on(self) -> bool:
@@ -121,9 +123,22 @@ class CommandWatchdog:
         u = -np.asarray(self.config.brake_damping, dtype=float) * v
         if self._limit is not None:
             u = np.clip(u, -self._limit, self._limit)
+        return self.braked(u)
+
+    def braked(self, u: np.ndarray) -> np.ndarray:
+        """Note the brake effort ``u`` (N m) of a braking step (what :meth:`brake` returns)."""
         if not self.braking:
             self.braking = True
             if self.last is not None:
                 self.timeouts += 1
         self.effort = u
         return u
+
+    def kernel_args(self) -> np.ndarray:
+        """Return (D, effort limit) as the compiled plant's ``Plant.run_braking`` takes them."""
+        config = self.config
+        if self._args_of is not config:      # the config is replaced to reconfigure
+            lim = np.full(self.nq, np.inf) if self._limit is None else self._limit
+            self._args = np.concatenate((np.asarray(config.brake_damping, dtype=float), lim))
+            self._args_of = config
+        return self._args

@@ -207,7 +207,7 @@ class BiasTransformation:
         """Evaluate delta_kc per joint at t (rad), numpy array."""
         if self._exp and not self.compiled:
             return self._amp * np.exp(-self._rate * t) + self._floor
-        return np.array([d.value(t) for d in self._delta])
+        return np.array(self.delta_kc_values(t))
 
     def delta_kc_values(self, t: float) -> List[float]:
         """

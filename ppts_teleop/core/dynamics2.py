@@ -14,7 +14,8 @@ import numpy as np
 
 from ppts_teleop.core.numerics import kernel
 
-__all__ = ['Planar2', 'accel2', 'mass_nle2', 'midpoint2', 'rk4_run2', 'rk4_step2']
+__all__ = ['Planar2', 'accel2', 'mass_nle2', 'midpoint2', 'rk4_brake2', 'rk4_run2',
+           'rk4_step2']
 
 Accel = Tuple[float, float]          # (q1'', q2'') in rad/s^2
 State2 = Tuple[float, float, float, float]   # (q1, q2, v1, v2)
@@ -177,6 +178,24 @@ def _rk4(k: np.ndarray, q1: float, q2: float, v1: float, v2: float, u1: float, u
 
 
 @kernel
+def _force(mode: int, dist: np.ndarray, table: np.ndarray, i: int,
+           tm: float) -> Tuple[float, float]:
+    """
+    Return the disturbance f (N m) held over step i, whose midpoint is tm.
+
+    mode 0 none; mode 1 f_j = amp_j sin(freq_j tm) + table[k, j], dist = (amp (2), freq (2),
+    hold), k = int(tm / hold + 1e-9) (0 for tm <= 0); mode 2 f = table[i] (evaluated beforehand).
+    """
+    if mode == 1:
+        j = int(tm / dist[4] + 1e-9) if tm > 0.0 else 0
+        return dist[0] * math.sin(dist[2] * tm) + table[j, 0], \
+            dist[1] * math.sin(dist[3] * tm) + table[j, 1]
+    if mode == 2:
+        return table[i, 0], table[i, 1]
+    return 0.0, 0.0
+
+
+@kernel
 def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarray, n_steps: int,
              mode: int, dist: np.ndarray, table: np.ndarray, q_out: np.ndarray,
              out: np.ndarray) -> float:
@@ -184,12 +203,10 @@ def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarra
     RK4 with zero-order hold: n_steps of dt (s) from (q, v) at time t (s).
 
     c = (k (17 constants), lim (2), dt): u (N m) is clipped to lim and held.  The disturbance
-    f (N m) is held over each step at its midpoint tm: mode 0 none; mode 1
-    f_j = amp_j sin(freq_j tm) + table[i, j], dist = (amp (2), freq (2), hold),
-    i = int(tm / hold + 1e-9) (0 for tm <= 0); mode 2 f = table[step] (evaluated beforehand).
-    q after step i goes to q_out[i] when q_out has rows.  Writes out = (q1, q2, v1, v2, u1, u2)
-    after the steps, u the clipped command (filled here: no array is boxed, the Python side
-    allocates it); returns t after.
+    f (N m, :func:`_force`: mode, dist, table) is held over each step at its midpoint,
+    M v' + C v + G + f = u (eq. 42).  q after step i goes to q_out[i] when q_out has rows.
+    Writes out = (q1, q2, v1, v2, u1, u2) after the steps, u the clipped command (filled here:
+    no array is boxed, the Python side allocates it); returns t after.
     """
     k = c[0:17]
     dt = c[19]
@@ -199,21 +216,55 @@ def rk4_run2(c: np.ndarray, q: np.ndarray, v: np.ndarray, t: float, u: np.ndarra
     q1, q2, v1, v2 = q[0], q[1], v[0], v[1]
     store = q_out.shape[0] >= n_steps
     for i in range(n_steps):
-        if mode == 1:
-            tm = t + h
-            j = int(tm / dist[4] + 1e-9) if tm > 0.0 else 0
-            u1 = u1c - (dist[0] * math.sin(dist[2] * tm) + table[j, 0])  # eq. (42): + f = u
-            u2 = u2c - (dist[1] * math.sin(dist[3] * tm) + table[j, 1])
-        elif mode == 2:
-            u1, u2 = u1c - table[i, 0], u2c - table[i, 1]
-        else:
+        if mode == 0:
             u1, u2 = u1c, u2c
+        else:
+            f1, f2 = _force(mode, dist, table, i, t + h)
+            u1, u2 = u1c - f1, u2c - f2
         q1, q2, v1, v2 = _rk4(k, q1, q2, v1, v2, u1, u2, dt, h)
         t += dt
         if store:
             q_out[i, 0] = q1
             q_out[i, 1] = q2
     out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
+    return t
+
+
+@kernel
+def rk4_brake2(c: np.ndarray, brake: np.ndarray, q: np.ndarray, v: np.ndarray, t: float,
+               n_steps: int, mode: int, dist: np.ndarray, table: np.ndarray, q_out: np.ndarray,
+               out: np.ndarray) -> float:
+    """
+    :func:`rk4_run2` with the drive's brake as the command: u_b = clip(-D v, -lim_b, lim_b).
+
+    brake = (D (2), lim_b (2)); u_b is evaluated from each step's v before it (command_watchdog's
+    brake, at every plant step) and held over the step.  out = (q1, q2, v1, v2, u1, u2, ub1, ub2)
+    after the steps: u the command the plant applied (u_b clipped to its limits), u_b the
+    brake effort of the last step; returns t after.
+    """
+    k = c[0:17]
+    dt = c[19]
+    h = 0.5 * dt
+    q1, q2, v1, v2 = q[0], q[1], v[0], v[1]
+    b1 = b2 = u1c = u2c = 0.0
+    store = q_out.shape[0] >= n_steps
+    for i in range(n_steps):
+        b1 = min(max(-brake[0] * v1, -brake[2]), brake[2])
+        b2 = min(max(-brake[1] * v2, -brake[3]), brake[3])
+        u1c = min(max(b1, -c[17]), c[17])
+        u2c = min(max(b2, -c[18]), c[18])
+        if mode == 0:
+            u1, u2 = u1c, u2c
+        else:
+            f1, f2 = _force(mode, dist, table, i, t + h)
+            u1, u2 = u1c - f1, u2c - f2
+        q1, q2, v1, v2 = _rk4(k, q1, q2, v1, v2, u1, u2, dt, h)
+        t += dt
+        if store:
+            q_out[i, 0] = q1
+            q_out[i, 1] = q2
+    out[0], out[1], out[2], out[3], out[4], out[5] = q1, q2, v1, v2, u1c, u2c
+    out[6], out[7] = b1, b2
     return t
 
 

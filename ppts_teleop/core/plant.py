@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ppts_teleop.core.dynamics2 import Planar2 as _Planar2, rk4_run2, rk4_step2
+from ppts_teleop.core.dynamics2 import Planar2 as _Planar2, rk4_brake2, rk4_run2, rk4_step2
 from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.numerics import use_compiled
 from ppts_teleop.core.robot_model import RobotModel
@@ -123,28 +123,54 @@ class Plant:
     def _run_compiled(self, u, n_steps, q_out):
         """Plant.run by the rk4_run2 kernel (same arithmetic as the loop in :meth:`run`)."""
         u = np.asarray(u, dtype=float)
-        dist = self.disturbance
         x = np.empty(6)   # the kernels' output: q and v are views of it, never written again
-        if dist is None and n_steps == 1 and q_out is None:
+        if self.disturbance is None and n_steps == 1 and q_out is None:
             t = rk4_step2(self._c, self.q, self.v, float(self.t), u, x)
         else:
-            mode, table = 0, self._no_table
-            if dist is not None:
-                t_end = self.t + (n_steps + 1) * self.dt
-                if dist is self._spec_of and t_end < self._spec_until:
-                    mode, table = 1, self._spec_table   # the table asked for before covers it
-                elif getattr(dist, 'sinusoid_noise', None) is not None:
-                    mode, table = 1, self._sinusoid_noise(dist, t_end)
-                else:
-                    mode, table = 2, self._disturbance_table(dist, n_steps)
+            mode, table = self._disturbance_args(n_steps)
             t = rk4_run2(self._c, self.q, self.v, float(self.t), u, n_steps, mode, self._dist,
                          table, self._no_q if q_out is None else q_out, x)
+        self._ran(x, t, n_steps)
+        self.last_u = x[4:6] if self.effort_limit is not None else u
+        return self.q, self.v
+
+    def run_braking(self, brake: np.ndarray, n_steps: int,
+                    q_out: Optional[np.ndarray] = None) -> np.ndarray:
+        """
+        Advance n_steps with u_b = clip(-D v, -lim_b, lim_b) from each step's v as the command.
+
+        ``brake`` = (D (2), lim_b (2)), see ``CommandWatchdog.brake``; the compiled plant only
+        (the ``rk4_brake2`` kernel; the reference is that brake's step by step). Returns u_b of
+        the last step (N m); ``last_u`` is the command applied (u_b clipped to effort_limit).
+        """
+        if not self.compiled:
+            raise ConfigError('run_braking needs the compiled closed-form plant')
+        x = np.empty(8)
+        mode, table = self._disturbance_args(n_steps)
+        t = rk4_brake2(self._c, brake, self.q, self.v, float(self.t), n_steps, mode, self._dist,
+                       table, self._no_q if q_out is None else q_out, x)
+        self._ran(x, t, n_steps)
+        self.last_u = x[4:6]
+        return x[6:8]
+
+    def _disturbance_args(self, n_steps):
+        """Return the kernels' (mode, table) for the next n_steps of the disturbance."""
+        dist = self.disturbance
+        if dist is None:
+            return 0, self._no_table
+        t_end = self.t + (n_steps + 1) * self.dt
+        if dist is self._spec_of and t_end < self._spec_until:
+            return 1, self._spec_table      # the table asked for before covers it
+        if getattr(dist, 'sinusoid_noise', None) is not None:
+            return 1, self._sinusoid_noise(dist, t_end)
+        return 2, self._disturbance_table(dist, n_steps)
+
+    def _ran(self, x, t, n_steps):
+        """Take the state the kernel wrote into ``x`` (q and v are views of it) at time t."""
         self.q = x[0:2]
         self.v = x[2:4]
         self.t = t
         self.steps += n_steps
-        self.last_u = x[4:6] if self.effort_limit is not None else u
-        return self.q, self.v
 
     def _sinusoid_noise(self, dist, t_end):
         """

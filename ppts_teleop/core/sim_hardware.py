@@ -284,10 +284,16 @@ class SimHardware:
                 n = steps - done
             if watchdog.on:
                 left = watchdog.steps_left(plant.t, self.dt)
-                if left == 0:   # no valid command for command_timeout: brake this step
-                    plant.run(watchdog.brake(plant.v), 1,
-                              None if q_out is None else q_out[done:done + 1])
-                    done += 1
+                if left == 0:   # no valid command for command_timeout: brake up to the next
+                    if plant.compiled:
+                        watchdog.braked(plant.run_braking(
+                            watchdog.kernel_args(), n,
+                            None if q_out is None else q_out[done:done + n]))
+                        done += n
+                    else:       # the reference: the brake effort from each step's v
+                        plant.run(watchdog.brake(plant.v), 1,
+                                  None if q_out is None else q_out[done:done + 1])
+                        done += 1
                     continue
                 n = min(n, left)
             plant.run(self.command, n, None if q_out is None else q_out[done:done + n])

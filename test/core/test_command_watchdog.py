@@ -8,7 +8,7 @@ from ppts_teleop.core.errors import ConfigError
 from ppts_teleop.core.params.scara_sim import SCHEMA as SIM
 from ppts_teleop.core.plant import Plant
 from ppts_teleop.core.robot_model import RobotModel, urdf_path
-from ppts_teleop.core.sim_hardware import SimHardware
+from ppts_teleop.core.sim_hardware import SeededDisturbance, SimHardware
 
 import pytest
 
@@ -77,6 +77,64 @@ def test_the_compiled_and_the_python_plant_brake_alike(model):
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(runs[0].dq, runs[1].dq, rtol=0, atol=1e-12)
     np.testing.assert_allclose(runs[0].effort, runs[1].effort, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('kind', ['none', 'kernel_table', 'python_callable'])
+def test_the_compiled_brake_runs_many_steps_as_the_brake_of_each_step(model, kind):
+    """
+    Bit for bit: the kernel's braked stretch (Plant.run_braking) against clip(-D v) per step.
+
+    From 10, -12 rad/s (|D v| = 50, 24 N m: clipped to the limits at first), with a disturbance
+    (none, the kernel's sinusoid + noise table, a Python callable) and a command that arrives
+    off the plant's grid in the middle of the braking; both paths.
+    """
+    def disturbance():
+        if kind == 'none':
+            return None
+        seeded = SeededDisturbance([0.7, -0.3], [9.0, 4.0], 0.2, seed=3)
+        return seeded if kind == 'kernel_table' else (lambda t: seeded(t))
+
+    def plant(compiled):
+        p = Plant(model, DT, effort_limit=LIMIT, disturbance=disturbance(), compiled=compiled)
+        p.reset(Q0, [10.0, -12.0])
+        return p
+
+    ref = plant(True)
+    runs = []
+    for compiled in (True, False):
+        hw = SimHardware(plant(compiled), origin=0.0, brake=BrakeConfig(TIMEOUT, tuple(D)))
+        hw.write(U, at=0.12345)             # a command in the middle of the braking
+        q_sub = np.empty((10, 2))
+        rows, efforts = [], []
+        for _ in range(500):
+            hw.advance_steps(10, q_sub)
+            rows.append(q_sub.copy())
+            efforts.append(hw.read().effort.copy())
+        runs.append((np.concatenate(rows), np.array(efforts), hw.watchdog.timeouts))
+    # the reference: braking until the command's step, U for command_timeout, braking again
+    switch = int(math.ceil(0.12345 / DT - 1e-9))
+    q_ref, e_ref = np.empty((5000, 2)), np.empty((500, 2))
+    for i in range(5000):
+        if switch <= i < switch + int(round(TIMEOUT / DT)):
+            ref.run(U, 1)
+            effort = np.asarray(U)
+        else:
+            effort = np.clip(-D * ref.v, -LIMIT, LIMIT)
+            ref.run(effort, 1)
+        q_ref[i] = ref.q
+        if i % 10 == 9:
+            e_ref[i // 10] = effort
+    assert np.any(np.abs(-D * np.array([10.0, -12.0])) > LIMIT)   # the clip is exercised
+    for q, efforts, timeouts in runs:
+        np.testing.assert_array_equal(q, q_ref)
+        np.testing.assert_array_equal(efforts, e_ref)
+        assert timeouts == 1
+
+
+def test_the_brake_kernel_needs_the_compiled_plant(model):
+    """Plant.run_braking is the compiled path; the reference brakes step by step."""
+    with pytest.raises(ConfigError):
+        _plant(model, compiled=False).run_braking(np.array([5.0, 2.0, 40.0, 20.0]), 10)
 
 
 def test_braking_dissipates_the_kinetic_energy_at_least_at_rate_two_mu(model):
