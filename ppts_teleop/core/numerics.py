@@ -98,6 +98,8 @@ def warm_up() -> float:
         plant.run([1.0, 2.0], 3, np.empty((3, 2)))
         plant.run([1.0, 2.0], 3)
         plant.step([1.0, 2.0])
+        plant.run_braking(np.array([5.0, 2.0, 40.0, 20.0]), 3, np.empty((3, 2)))
+        plant.run_braking(np.array([5.0, 2.0, 40.0, 20.0]), 3)
     FeedbackPredictor(scara, compiled=True).predict([0.1, 0.2], [0.0, 0.0], [1.0, 1.0], 0.0,
                                                     2e-3, [(1e-3, np.ones(2))])
     bt = PracticalConfig.planar_paper().constraint()
