@@ -207,7 +207,7 @@ def _schedule(nodes):
     logger = nodes[-1].get_logger() if nodes else None
     if problems and logger is not None:
         logger.warning('scheduling not applied, running with the default: '
-                       + '; '.join(problems))
+                       + '; '.join(problems) + f' (asked: {settings})')
     elif logger is not None:
         logger.info(f'scheduling: {settings}')
 

@@ -31,9 +31,12 @@ RECORDED = ['/haptic/left/pose', '/haptic/right/pose', '/master/command_pose',
             '/remote/trigger_events', '/remote/summary', '/diagnostics']
 
 # The recorder yields the CPU to the rest (niceness); the timed path (plant, remote, relay)
-# asks for SCHED_FIFO at this priority where permitted (--realtime-priority, 0: off).
+# asks for SCHED_FIFO at this priority where permitted (--realtime-priority, 0: off), the remote
+# (the controller, whose deadline is counted) REMOTE_PRIORITY_STEP above the plant and relay:
+# when both are runnable the controller's period goes first (docs/performance.md, phase 9).
 BACKGROUND = 15
 REALTIME_PRIORITY = 10
+REMOTE_PRIORITY_STEP = 10
 # remote_composed: joint_states (not the control path there) every 10th control period.
 OBSERVATION_DECIMATION = 10
 
@@ -74,8 +77,9 @@ def parse_args(argv):
     parser.add_argument('--executor', choices=EXECUTORS, default=None,
                         help=f'executor of every node (default: ${EXECUTOR_ENV} or events)')
     parser.add_argument('--realtime-priority', type=int, default=REALTIME_PRIORITY,
-                        metavar='N', help='SCHED_FIFO priority 1..99 of plant, remote and relay '
-                        f'where the system permits it (default {REALTIME_PRIORITY}; 0: off)')
+                        metavar='N', help='SCHED_FIFO priority 1..99 of plant and relay where '
+                        f'the system permits it, the remote {REMOTE_PRIORITY_STEP} above '
+                        f'(default {REALTIME_PRIORITY}; 0: off)')
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
@@ -116,13 +120,21 @@ def wait_ready(launched, timeout=READY_TIMEOUT):
                   f'(log: {proc.log_path})', file=sys.stderr)
 
 
+def remote_priority(realtime_priority: int) -> int:
+    """Return the remote's SCHED_FIFO priority for the plant's and relay's (0: off)."""
+    if realtime_priority <= 0:
+        return 0
+    return min(99, realtime_priority + REMOTE_PRIORITY_STEP)
+
+
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
                 remote_ready=None, remote_params=None, robot_first=False):
     """
     Start recorder, plant, remote, relay, master and both devices; return the recorder.
 
-    ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant,
-    remote, relay), where the system permits it (else each says so once and runs on). The
+    ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant and
+    relay; the remote :func:`remote_priority`), where the system permits it (else each says so
+    once and runs on). The
     operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
     start-up does not starve the devices, and this returns once the operator's processes have
     started up (:func:`wait_ready`). ``remote_params`` override the remote's parameters.
@@ -136,16 +148,18 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
                            nice=BACKGROUND)
     recorder = None if robot_first else start_recorder()
     timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
+    controller = {'realtime_priority': remote_priority(realtime_priority)} if timed else {}
     if composed:  # joint_states is for tools only there: decimated as controller_state is
         robot = [graph.start('remote_composed', params_files=[config_file('remote.yaml'),
                                                               config_file('scara_sim.yaml')],
-                             params={**timed, 'observation_decimation': OBSERVATION_DECIMATION,
+                             params={**controller,
+                                     'observation_decimation': OBSERVATION_DECIMATION,
                                      **(remote_params or {})})]
     else:
         robot = [graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')],
                              params=timed),
                  graph.start('remote', params_files=[config_file('remote.yaml')],
-                             params={**timed, **(remote_params or {})})]
+                             params={**controller, **(remote_params or {})})]
     if robot_first:
         wait_ready(robot)
         recorder = start_recorder()
@@ -289,7 +303,8 @@ def run(args, placement=None, robot_first=False):
     run_info = {'layout': 'composed' if args.composed else 'separate',
                 'executor': env.get(EXECUTOR_ENV, 'events'),
                 'dds_transports': env.get(TRANSPORTS_ENV, 'DEFAULT'),
-                'realtime_priority': args.realtime_priority}
+                'realtime_priority': args.realtime_priority,
+                'remote_realtime_priority': remote_priority(args.realtime_priority)}
     if 'after' in cpu:
         shares = cpu_shares(cpu['before'], cpu['after'], cpu['t1'] - cpu['t0'])
         run_info.update(cpu_cores=shares, cpu_cores_total=round(sum(shares.values()), 3),

@@ -9,10 +9,12 @@ report gains are there. No count is
 compared with a number of periods that ran (that depends on the load): the bounds used are the
 mechanism's (at most one command per control period; the relay's delay never below 0.5 s).
 """
+import ast
 import json
 
 import harness
 
+from ppts_teleop.tools.teleop_demo import REALTIME_PRIORITY, remote_priority
 from ppts_teleop.tools.teleop_report import read_run
 
 import pytest
@@ -59,6 +61,25 @@ def test_every_node_exits_zero_and_the_report_is_complete(demo):
     for png in ('paths.png', 'tracking.png', 'triggers.png'):
         assert (out / png).stat().st_size > 10000
     assert '| ‖z1‖ max for t > T (rad) |' in (out / 'summary.md').read_text()
+
+
+@pytest.mark.slow
+@pytest.mark.ros
+def test_the_timed_path_asks_for_fifo_the_remote_above_plant_and_relay(demo):
+    """Plant and relay ask for priority 10, the remote for 20 (each node logs what it asked)."""
+    out, summary, _ = demo
+    assert summary['realtime_priority'] == REALTIME_PRIORITY
+    assert summary['remote_realtime_priority'] == remote_priority(REALTIME_PRIORITY) == 20
+    asked = {}
+    for node in ('scara_sim', 'remote', 'relay', 'master'):
+        # 'scheduling: {...}' when applied, '... (asked: {...})' when the system refused it
+        lines = [line for line in (out / 'logs' / f'{node}.log').read_text().splitlines()
+                 if ': scheduling: {' in line or 'scheduling not applied' in line]
+        assert len(lines) <= 1, (node, lines)
+        asked[node] = ast.literal_eval('{' + lines[0].rsplit('{', 1)[1].rstrip(')'))[
+            'realtime_priority'] if lines else 0
+    assert asked == {'scara_sim': 10, 'remote': 20, 'relay': 10, 'master': 0}
+    assert remote_priority(0) == 0 and remote_priority(95) == 99
 
 
 @pytest.mark.slow
