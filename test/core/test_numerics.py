@@ -344,7 +344,7 @@ def test_the_switch(monkeypatch):
 def test_every_kernel_is_cached_on_disk():
     """Each kernel (nopython) has an on-disk cache, so a node loads it instead of compiling."""
     numerics.warm_up()
-    kernels = [dynamics2.midpoint2, dynamics2.rk4_run2, dynamics2.rk4_step2,
+    kernels = [dynamics2.midpoint2, dynamics2.rk4_run2, dynamics2.rk4_brake2, dynamics2.rk4_step2,
                controller_kernel.practical_step2, constraints._exp_bounds,
                reference_generator._filter_step]
     for fn in kernels:
