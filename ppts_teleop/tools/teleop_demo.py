@@ -134,12 +134,11 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
 
     ``realtime_priority`` > 0 asks SCHED_FIFO at that priority for the timed path (plant and
     relay; the remote :func:`remote_priority`), where the system permits it (else each says so
-    once and runs on). The
-    operator side starts once ``remote_ready()`` returns (if given), so that the remote side's
-    start-up does not starve the devices, and this returns once the operator's processes have
-    started up (:func:`wait_ready`). ``remote_params`` override the remote's parameters.
-    ``robot_first`` (two hosts): the robot's processes start up before the recorder and
-    everything else of the operator's side start (docs/deployment.md, step 4).
+    once and runs on). The operator side starts once ``remote_ready()`` returns (if given), so
+    that the remote side's start-up does not starve the devices, and this returns once the
+    operator's processes have started up (:func:`wait_ready`). ``remote_params`` override the
+    remote's parameters. ``robot_first`` (two hosts): the robot's processes start up before
+    the recorder and everything else of the operator's side start (docs/deployment.md, step 4).
     """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
 
