@@ -25,6 +25,7 @@ import pytest
 NS = '{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}'
 PEER = Path(__file__).resolve().parent / 'two_host_peer.py'
 MARKER = 'ppts-command-7f3a9c'  # frame_id of the test commands: the plain CDR payload has it
+FIRST_MESSAGE = 20.0  # s from the publisher's start to the listener's first message (_exchange)
 ADDRESSES = {'operator': '10.213.13.1', 'robot': '10.213.13.2'}
 REASON = not_permitted()
 needs_netns = pytest.mark.skipif(REASON is not None, reason=f'two hosts: {REASON}')
@@ -153,8 +154,12 @@ def _exchange(setup, tmp_path, rogue_profile=None, profiles=None, count=50, time
 
     The listener starts first and the others once its participant is up: a TCP client that
     connects while a listener is still starting can be left unmatched for good (Fast DDS 2.14
-    opens the listening port before the participant's logical ports, docs/deployment.md). The
-    uncertified peer must have been refused at the TLS handshake before it is stopped.
+    opens the listening port before the participant's logical ports, docs/deployment.md). A
+    publisher whose first connection was still left unmatched (no message at the listener in
+    FIRST_MESSAGE s; seen once in a CI run: its one TCP connection closed, never retried) is
+    started once more, a new connection, as an operator restarts a node; ``seen`` counts it
+    (``publisher_restarts``). The uncertified peer must have been refused at the TLS
+    handshake before it is stopped.
     """
     pub_profile, sub_profile = profiles or (setup.profile('relay'), setup.profile('remote'))
     peers = []
@@ -171,6 +176,12 @@ def _exchange(setup, tmp_path, rogue_profile=None, profiles=None, count=50, time
         rogue = None if rogue_profile is None else _Peer(
             setup, 'robot', [PEER, 'sub', 10 ** 9, 120], rogue_profile, 'uncertified')
         peers.append(rogue)
+        restarts = 0
+        if not legit.wait_for('"first"', FIRST_MESSAGE) and legit.proc.poll() is None:
+            restarts += 1
+            pub.kill()
+            pub = _Peer(setup, 'operator', [PEER, 'pub', MARKER], pub_profile, 'publisher again')
+            peers.append(pub)
         received = legit.result(timeout + 30)
         if rogue is not None:
             rogue.wait_for('Handshake failed', 30)
@@ -192,7 +203,7 @@ def _exchange(setup, tmp_path, rogue_profile=None, profiles=None, count=50, time
             print(f'=== {peer.name}', *peer.lines[-15:], sep='\n')
     assert alive, 'the publisher ended early:\n' + '\n'.join(pub.lines)
     refused = None if rogue is None else any('Handshake failed' in line for line in rogue.lines)
-    return received, denied, {**seen, 'refused': refused}
+    return received, denied, {**seen, 'refused': refused, 'publisher_restarts': restarts}
 
 
 @needs_netns

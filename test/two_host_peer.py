@@ -4,7 +4,7 @@ A publisher or listener of ``/delayed/command_pose`` for the two-host tests.
 ``two_host_peer.py pub FRAME_ID`` publishes PoseStamped at 50 Hz until SIGINT;
 ``two_host_peer.py sub COUNT TIMEOUT`` listens until COUNT messages, TIMEOUT seconds or SIGINT,
 then prints ``{"received": n, "frame_ids": [...]}`` (and ``{"ready": true}`` once it
-listens). The Fast DDS profile comes from the
+listens, ``{"first": true}`` at its first message). The Fast DDS profile comes from the
 environment (FASTRTPS_DEFAULT_PROFILES_FILE).
 """
 import json
@@ -43,8 +43,12 @@ def main(argv):
                                      lambda m: received.append(m.header.frame_id), 10)
             print(json.dumps({'ready': True}), flush=True)
             deadline = time.monotonic() + timeout
+            first = False
             while len(received) < count and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.1)
+                if received and not first:
+                    first = True
+                    print(json.dumps({'first': True}), flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
