@@ -1,7 +1,9 @@
 """Start the installed executables as ``ros2 run`` does, and wait on them with deadlines."""
+import atexit
 import fcntl
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import tempfile
@@ -11,6 +13,14 @@ from ppts_teleop.tools.launcher import ros_value
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = 'ppts_teleop'
+_LOG_ROOT = []   # this test session's folder of process logs, removed when it ends
+
+
+def _log_root():
+    if not _LOG_ROOT:
+        _LOG_ROOT.append(tempfile.mkdtemp(prefix='ppts_test_logs_'))
+        atexit.register(shutil.rmtree, _LOG_ROOT[0], ignore_errors=True)
+    return _LOG_ROOT[0]
 
 
 class DomainClaim:
@@ -67,7 +77,8 @@ class NodeProcess:
 
     ``nice`` > 0 lowers its CPU priority (background processes yield to a control loop).
 
-    stdout and stderr go to a log file (read with :meth:`output`), never to a pipe that could fill.
+    stdout and stderr go to a log file (read with :meth:`output`), never to a pipe that could fill;
+    without ``log_dir`` it is in a folder of the test session, removed when the session ends.
     """
 
     def __init__(self, exe, args=(), ros_args=(), params_file=None, params=None, env=None,
@@ -82,7 +93,7 @@ class NodeProcess:
         if extra:
             cmd += ['--ros-args', *extra]
         self.cmd = cmd
-        log_dir = Path(log_dir or tempfile.mkdtemp(prefix=f'{exe}_'))
+        log_dir = Path(log_dir or tempfile.mkdtemp(prefix=f'{exe}_', dir=_log_root()))
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f'{exe}_{os.getpid()}_{int(time.time() * 1e6)}.log'
         self._log = open(self.log_path, 'wb')

@@ -64,6 +64,8 @@ class EventTrigger:
         self.u = np.zeros(self.n)
         self._started = False
         self.event_times = [Recent(EVENT_HISTORY) for _ in range(self.n)]
+        # The gaps between the kept times (np.diff of them), kept sorted for their median.
+        self.event_gaps = [Recent(EVENT_HISTORY - 1) for _ in range(self.n)]
         self._last_event = [-math.inf] * self.n   # s
         self._counts = [0] * self.n
         self._min_gap = [math.inf] * self.n    # s, over every event
@@ -99,6 +101,7 @@ class EventTrigger:
         if True in fired:
             self.any_events += 1
             event_times, counts, min_gap = self.event_times, self._counts, self._min_gap
+            event_gaps = self.event_gaps
             last = self._last_event
             t_event = float(t)
             for j, f in enumerate(fired):
@@ -107,6 +110,8 @@ class EventTrigger:
                     gap = t_event - last[j]      # inf at the first event
                     if gap < min_gap[j]:
                         min_gap[j] = gap
+                    if counts[j]:
+                        event_gaps[j].append(gap)
                     last[j] = t_event
                     event_times[j].append(t_event)
                     counts[j] += 1
@@ -142,10 +147,10 @@ class EventTrigger:
                'any_events': self.any_events,
                'event_share': self.any_events / self.samples if self.samples else 0.0}
         mins, meds = [], []
-        for times, gap in zip(self.event_times, self._min_gap):
-            if len(times) > 1:   # the median over the last EVENT_HISTORY events
+        for gaps, gap in zip(self.event_gaps, self._min_gap):
+            if len(gaps):   # the median over the last EVENT_HISTORY events
                 mins.append(gap)
-                meds.append(float(np.median(np.diff(times.values()))))
+                meds.append(gaps.median())
             else:
                 mins.append(float('nan'))
                 meds.append(float('nan'))

@@ -21,9 +21,27 @@ stands between steps, that point is exact. On the wall clock it is late by the m
 between reading the clock and resetting. A plain ``reset()`` would put the grid where now is:
 that moved the remote's 1 kHz grid by a callback's length (the wall clock moved on while the
 due run ran), and 19-45 % of its periods were then counted late.
-"""
 
-__all__ = ['ClockTimer']
+Paced (wall clock): the process's spin loop (runtime.py) can take the timer over, ``pace()``.
+The rcl timer is then destroyed, and the loop calls ``run_if_due()`` between the executor's
+callbacks, sleeping in ``spin_once`` until the next grid point. The grid goes on where the timer
+had it. That spares the executor's timer path, a timers-manager thread waking the executor's
+thread. An empty 1 kHz period on SCHED_FIFO missed 0-1 of 8000 deadlines paced, against 0.7-1.4 %
+as a timer, and took 0.14-0.15 cores against 0.18-0.20; remote and scara_sim alone missed 0 and
+0 of 13,000 periods paced, 72 and 7 as timers (docs/performance.md, phase 10).
+Only the wall clock is paced: a simulated clock stands between /clock messages, so there the
+rcl timer (woken by the clock's jumps) stays.
+"""
+import weakref
+
+__all__ = ['ClockTimer', 'clock_timers']
+
+_BY_NODE = weakref.WeakKeyDictionary()   # node -> its ClockTimers, for the spin loop
+
+
+def clock_timers(node):
+    """Return the ClockTimers made on ``node`` (runtime.py paces them)."""
+    return list(_BY_NODE.get(node, ()))
 
 
 class ClockTimer:
@@ -31,9 +49,51 @@ class ClockTimer:
 
     def __init__(self, node, period, callback):
         self._callback = callback
+        self._node = node
         self.undue = 0                       # dispatches skipped: the timer was not due
         self.timer = node.create_timer(period, self._on_timer)
         self._period_ns = self.timer.timer_period_ns
+        self._clock = None                   # paced: the node clock, and ...
+        self._next_ns = 0                    # ... the grid point of the next call (ns)
+        self.regrids = 0                     # paced: the clock went back, the grid restarted
+        _BY_NODE.setdefault(node, []).append(self)
+
+    def can_pace(self):
+        """Tell whether the node clock is the wall clock (not simulated), timer not paced."""
+        node = self._node
+        if self.timer is None or getattr(node.get_clock(), 'ros_time_is_active', False):
+            return False
+        return not (node.has_parameter('use_sim_time') and
+                    node.get_parameter('use_sim_time').value)
+
+    def pace(self):
+        """Destroy the rcl timer; from now on ``run_if_due`` makes the calls, on its grid."""
+        clock = self._node.get_clock()
+        left = self.timer.time_until_next_call()
+        self._next_ns = clock.now().nanoseconds + (self._period_ns if left is None else left)
+        self._node.destroy_timer(self.timer)
+        self.timer = None
+        self._clock = clock
+
+    def run_if_due(self):
+        """
+        Paced: call back if the grid point is due; return ns to the next point (0: it ran).
+
+        A late call serves the newest point passed and skips the older ones, as an rcl timer
+        does. A next point more than a period away means the clock went back: the grid starts
+        again one period from now.
+        """
+        now = self._clock.now().nanoseconds
+        left = self._next_ns - now
+        if left > 0:
+            if left > self._period_ns:
+                self.regrids += 1
+                self._next_ns = now + self._period_ns
+                return self._period_ns
+            return left
+        self._next_ns += (-left // self._period_ns + 1) * self._period_ns
+        self._callback()
+        return 0
 
     def _on_timer(self):
         left = self.timer.time_until_next_call()

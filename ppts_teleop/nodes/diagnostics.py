@@ -8,6 +8,8 @@ a window of updates against the expected [min, max] Hz, from a running count tha
 keeps (an integer the callback increments, or a counter the core already has): nothing runs
 per message beyond that increment. Rate checks carry the hardware_id ``<id>/rates``, so that a
 reader of a node's own status (found by its hardware_id) sees it alone.
+``Updater(node, period, timer=False)`` has no timer: its owner calls ``update()`` about every
+``period`` s (the remote does, at the end of a control period: nodes/remote.py).
 """
 from collections import deque
 from typing import Any, Callable, Deque, List, Optional, Tuple
@@ -119,13 +121,14 @@ class FrequencyStatus:
 class Updater:
     """Publish every task's status on ``/diagnostics`` each ``period`` s (module docstring)."""
 
-    def __init__(self, node, period: float = 1.0, hardware_id: Optional[str] = None):
-        """Make the publisher and the timer of ``node``."""
+    def __init__(self, node, period: float = 1.0, hardware_id: Optional[str] = None,
+                 timer: bool = True):
+        """Make the publisher and (``timer``) the timer of ``node``."""
         self.node = node
         self.hardware_id = hardware_id or node.get_name()
         self.tasks: List[Tuple[str, Callable[..., None], str]] = []
         self.publisher = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.timer = node.create_timer(period, self.update)
+        self.timer = node.create_timer(period, self.update) if timer else None
 
     def add(self, name: str, task: Callable[..., None],
             hardware_id: Optional[str] = None) -> None:

@@ -8,13 +8,19 @@ event trigger (eqs. 9-10) fires on some joint, plus one zero command when feedba
 plus the held command again after ``command_keepalive`` s without one while controlling (a
 keep-alive for scara_sim's command watchdog, no event: ``layout.dim[0].label`` 'keepalive').
 For people and tools: ``remote/desired_joint_states``, ``remote/controller_state``,
-``remote/trigger_events``, ``remote/summary`` (JSON) and ``/diagnostics``.
+``remote/trigger_events``, ``remote/summary`` (JSON, every ``SUMMARY_PERIOD``) and
+``/diagnostics`` (half a period after each summary, from it).
 
 Pipeline per command pose: workspace map (master -> robot base) -> IK (clamped into the usable
 annulus) -> reference generator sample. Per control period (timer at ``control_rate`` on the node
 clock): watchdog -> reference (x1d, dx1d, ddx1d) -> PracticalController -> EventTrigger.
 The PPTS clock starts (t0 = 0 of sigma, kc, delta_kc) at the first control period in which both
 a command and fresh feedback are present; it is not restarted by stale data.
+
+The once-a-second work runs at the end of a control period, where the next one is furthest:
+the summary in one period, /diagnostics in another half a second later. Built together in one
+timer callback they held the thread 1.3-1.9 ms, and 1-3 periods started late every second
+(docs/performance.md, phase 10).
 
 joint_states is read from a raw subscription by the CDR codec (nodes/wire.py), cheaper than
 rclpy's conversion into a message (docs/performance.md); its type and QoS are unchanged.
@@ -47,6 +53,8 @@ from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension, String
 
 JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catches up
+SUMMARY_PERIOD = 1.0     # s between two remote/summary messages (and two /diagnostics)
+DIAGNOSTICS_PHASE = 0.5  # s after a summary: /diagnostics, from that summary
 STATE_FIELDS = ('t,x1d0,x1d1,x10,x11,e10,e11,e20,e21,z10,z11,kc,lower0,lower1,upper0,upper1,'
                 'tau0,tau1,u0,u1,fired0,fired1')
 EVENT_FIELDS = 't,fired0,fired1,inter_event0,inter_event1'
@@ -122,7 +130,10 @@ class Remote(Node):
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
         self._timer_start = self._now()
         self.timer = ClockTimer(self, self.loop.dt, self.on_control)
-        self.diagnostics = Updater(self, 1.0, hardware_id='remote')
+        self.diagnostics = Updater(self, SUMMARY_PERIOD, hardware_id='remote', timer=False)
+        self.last_summary = None          # the summary published last (dict)
+        self._next_summary = None         # node-clock s (from the first period)
+        self._next_diagnostics = math.inf
         self.diagnostics.add('controller', self.on_diagnostics)
         d = p.diagnostics
         self.diagnostics.add_frequency(FrequencyStatus(
@@ -231,12 +242,33 @@ class Remote(Node):
         closed = self.closed_loop
         if closed is None:
             self._period(now)
-            return
-        if self.last_wall_tick is not None:
-            self.tick_periods.append(now - self.last_wall_tick)
-        self.last_wall_tick = now
-        closed.clock_offset = self.epoch   # the hardware runs on the node clock (s)
-        closed.run_until(now)
+        else:
+            if self.last_wall_tick is not None:
+                self.tick_periods.append(now - self.last_wall_tick)
+            self.last_wall_tick = now
+            closed.clock_offset = self.epoch   # the hardware runs on the node clock (s)
+            closed.run_until(now)
+        self._after_period(now)
+
+    def _after_period(self, now):
+        """Run the once-a-second work (module doc): the summary, or /diagnostics, when due."""
+        due = self._next_summary
+        if due is None or now < due - SUMMARY_PERIOD:   # first period, or the clock went back
+            self._next_summary = now + SUMMARY_PERIOD
+            self._next_diagnostics = math.inf
+        elif now >= due:
+            self._next_summary = due + SUMMARY_PERIOD if now < due + SUMMARY_PERIOD else \
+                now + SUMMARY_PERIOD
+            self._next_diagnostics = now + DIAGNOSTICS_PHASE
+            self._publish_summary()
+        elif now >= self._next_diagnostics:
+            self._next_diagnostics = math.inf
+            self.diagnostics.update()
+
+    def _publish_summary(self):
+        summary = self.summary()
+        self.last_summary = summary
+        self.summary_pub.publish(String(data=json.dumps(_strict_json(summary))))
 
     def _lockstep_update(self, now, reading):
         """Run one period of the composed layout: feedback in, the command to write out."""
@@ -319,9 +351,8 @@ class Remote(Node):
         return summary
 
     def on_diagnostics(self, status):
-        """Fill the controller status and publish the summary as JSON on remote/summary."""
-        summary = self.summary()
-        self.summary_pub.publish(String(data=json.dumps(_strict_json(summary))))
+        """Fill the controller status from the last summary (one now if there is none)."""
+        summary = self.last_summary if self.last_summary is not None else self.summary()
         state = self.loop.watchdog.state
         crowded = [f'{summary[k]} publishers on {topic}' for k, topic in (
             ('command_publishers', 'delayed/command_pose'),

@@ -20,6 +20,12 @@ once the nodes exist; the process-wide result is the last node's non-default val
 (1..99: SCHED_FIFO at that priority, 0 = off). What the system refuses is reported in one
 warning and the node runs on with the default scheduling.
 
+Pacing: the nodes' wall-clock periods (nodes/clock_timer.py) are run by the spin loop itself
+between the executor's callbacks, which waits for them in ``spin_once`` up to the next period's
+point: one thread hop less per period than the executor's timer (docs/performance.md, phase
+10). Not with ``PPTS_EXECUTOR`` = ``multi`` (its callbacks run beside the loop) and not on
+simulated time: those periods stay rcl timers.
+
 Profiling: with ``PPTS_PROFILE`` = a folder, the spin (every callback) runs under cProfile on
 the spinning thread's CPU time and the statistics go to ``<folder>/<node>-<pid>.prof`` at the
 stop (docs/performance.md).
@@ -31,6 +37,7 @@ import sys
 import time
 
 from ppts_teleop.core.errors import ConfigError
+from ppts_teleop.nodes.clock_timer import clock_timers
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -42,6 +49,7 @@ from rclpy.task import Future
 EXECUTORS = ('events', 'single', 'multi')
 EXECUTOR_ENV = 'PPTS_EXECUTOR'
 SPIN_SLICE = 0.1  # s: longest time between two checks of the stop flag
+SPIN_SLICE_NS = int(SPIN_SLICE * 1e9)
 PROFILE_ENV = 'PPTS_PROFILE'
 
 __all__ = ['EXECUTORS', 'EXECUTOR_ENV', 'apply_scheduling', 'exit_with', 'make_executor',
@@ -245,9 +253,12 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
         profiler = cProfile.Profile(time.thread_time) if profile_dir else None
         if profiler is not None:
             profiler.enable()
+        paced = [] if kind == 'multi' else [
+            timer for node in nodes for timer in clock_timers(node) if timer.can_pace()]
+        for timer in paced:
+            timer.pace()
         try:
-            while not stop.requested and context.ok():
-                executor.spin_until_future_complete(stop.future, timeout_sec=SPIN_SLICE)
+            _spin(executor, stop, context, paced)
         finally:
             if profiler is not None:
                 profiler.disable()
@@ -276,6 +287,22 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
     return 0
+
+
+def _spin(executor, stop, context, paced):
+    """Spin until the stop; run the ``paced`` ClockTimers' due periods first, between callbacks."""
+    if not paced:
+        while not stop.requested and context.ok():
+            executor.spin_until_future_complete(stop.future, timeout_sec=SPIN_SLICE)
+        return
+    while not stop.requested and context.ok():
+        wait = SPIN_SLICE_NS
+        for timer in paced:
+            left = timer.run_if_due()
+            if left < wait:
+                wait = left
+        if wait > 0:       # nothing ran: serve one callback, or sleep to the next period
+            executor.spin_once(timeout_sec=wait * 1e-9)
 
 
 def run_node(factory, args=None, numerics=False):

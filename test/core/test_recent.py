@@ -40,3 +40,40 @@ def test_memory_stays_bounded_without_reads():
         kept.append(float(k))
     assert len(kept._new) < BATCH and kept._ring.size == 10
     assert kept.values().tolist() == [float(k) for k in range(10 * BATCH - 10, 10 * BATCH)]
+
+
+@pytest.mark.parametrize('size', [1, 2, 7, BATCH - 1, BATCH, BATCH + 3, 5000])
+def test_quantiles_are_numpys_to_the_bit_at_every_read(size):
+    """Reads between batches of every length; repeated values, ties, an inf: np's own figures."""
+    rng = np.random.default_rng(1000 + size)
+    kept, reference = Recent(size), deque(maxlen=size)
+    assert np.isnan(kept.quantile(0.5)) and np.isnan(kept.median())
+    reads = 0
+    for batch in rng.integers(1, 3 * BATCH, size=12):
+        values = np.round(rng.normal(size=batch), 1)   # rounded: many repeated values
+        if batch % 5 == 0:
+            values[0] = np.inf
+        for x in values.tolist():
+            kept.append(x)
+            reference.append(x)
+        ref = np.array(reference)
+        assert kept.p50_p99() == tuple(np.percentile(ref, (50, 99)).tolist())
+        assert kept.quantile(0.9) == float(np.percentile(ref, 90))
+        assert kept.median() == float(np.median(ref))
+        assert kept._sorted.tolist() == sorted(reference)
+        reads += 1
+    assert reads == 12
+
+
+def test_a_nan_among_the_values_makes_every_quantile_nan_as_numpy_does():
+    kept = Recent(50)
+    for x in [1.0, float('nan'), 2.0, 3.0]:
+        kept.append(x)
+    assert all(np.isnan(kept.p50_p99())) and np.isnan(kept.median())
+    reference = deque([1.0, float('nan'), 2.0, 3.0], maxlen=50)
+    for k in range(60):          # read after each value: the NaN leaves the sorted copy
+        kept.append(float(k % 7))
+        reference.append(float(k % 7))
+        expected = np.percentile(np.array(reference), (50, 99)).tolist()
+        assert np.array_equal(kept.p50_p99(), expected, equal_nan=True)
+    assert not any(np.isnan(kept.p50_p99()))

@@ -1,5 +1,6 @@
-"""clock_timer: one callback per expiry of a simulated-time timer under the EventsExecutor."""
-from ppts_teleop.nodes.clock_timer import ClockTimer
+"""clock_timer: one callback per expiry under the EventsExecutor; paced by the spin loop."""
+from ppts_teleop.nodes import runtime
+from ppts_teleop.nodes.clock_timer import clock_timers, ClockTimer
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -92,3 +93,83 @@ def test_an_undue_dispatch_after_the_clock_moved_on_keeps_the_timer_grid():
     seen, timer = run_steps(guarded=True, last_step_ns=2_000_000, then_ns=later)
     assert timer.undue >= 1
     assert seen == [5 * (k + 1) for k in range(STEPS + 20)], seen
+
+
+class _Paced:
+    """A ClockTimer paced on a node whose clock the test sets (ROS time override)."""
+
+    def __init__(self, period_ns=PERIOD_NS):
+        self.context = Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node('paced_test', context=self.context)
+        self.clock = self.node.get_clock()
+        self.clock._set_ros_time_is_active(True)
+        self.set_time(0)
+        self.calls = []
+        self.timer = ClockTimer(self.node, period_ns * 1e-9,
+                                lambda: self.calls.append(self.now_ms()))
+
+    def set_time(self, ns_after_t0):
+        self.clock.set_ros_time_override(
+            Time(nanoseconds=T0_NS + ns_after_t0, clock_type=self.clock.clock_type))
+
+    def now_ms(self):
+        return (self.clock.now().nanoseconds - T0_NS) / 1e6
+
+    def close(self):
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def paced():
+    made = _Paced()
+    yield made
+    made.close()
+
+
+@pytest.mark.ros
+def test_a_paced_timer_keeps_the_timers_grid_skips_missed_points_and_regrids_on_a_jump_back(
+        paced):
+    assert paced.timer.can_pace() is False     # its node clock is simulated: stays a timer
+    assert clock_timers(paced.node) == [paced.timer]
+    paced.timer.pace()
+    assert paced.timer.timer is None and list(paced.node.timers) == []   # rcl timer gone
+    paced.set_time(4_900_000)
+    assert paced.timer.run_if_due() == 100_000 and paced.calls == []   # ns to the first point
+    paced.set_time(5_000_000)
+    assert paced.timer.run_if_due() == 0 and paced.calls == [5.0]      # on the timer's grid
+    paced.set_time(17_000_000)                      # 15 ms passed late: one call, 10 ms skipped
+    assert paced.timer.run_if_due() == 0 and paced.calls == [5.0, 17.0]
+    assert paced.timer.run_if_due() == 3_000_000                        # next point: 20 ms
+    paced.set_time(20_000_000)
+    assert paced.timer.run_if_due() == 0 and paced.calls[-1] == 20.0
+    paced.set_time(1_000_000)                       # the clock went back 19 ms
+    assert paced.timer.run_if_due() == PERIOD_NS and paced.timer.regrids == 1
+    paced.set_time(6_000_000)
+    assert paced.timer.run_if_due() == 0 and paced.calls[-1] == 6.0
+    assert len(paced.calls) == 4 and paced.timer.undue == 0
+
+
+class _SleepingExecutor:
+    """spin_once moves the test's clock on by its timeout (a sleep) and records it."""
+
+    def __init__(self, paced, stop_after):
+        self.paced, self.stop_after, self.waits = paced, stop_after, []
+
+    def spin_once(self, timeout_sec):
+        self.waits.append(round(timeout_sec * 1e9))
+        self.paced.set_time(self.paced.clock.now().nanoseconds - T0_NS + round(timeout_sec * 1e9))
+        if len(self.waits) >= self.stop_after:
+            self.stop.requested = True
+
+
+@pytest.mark.ros
+def test_the_spin_loop_runs_each_due_period_and_sleeps_in_spin_once_to_the_next(paced):
+    paced.timer.pace()
+    executor = _SleepingExecutor(paced, stop_after=20)
+    executor.stop = runtime._StopFlag()
+    runtime._spin(executor, executor.stop, paced.context, [paced.timer])
+    # 20 sleeps of a period each, a call after each but the last (the stop came in it)
+    assert executor.waits == [PERIOD_NS] * 20
+    assert paced.calls == [5.0 * k for k in range(1, 20)]      # every point once, on time
