@@ -1,9 +1,7 @@
 """log_throttle: one warning per period from the nodes' per-message paths, decided before rclpy."""
 from geometry_msgs.msg import PoseStamped
 from ppts_teleop.nodes.log_throttle import LogThrottle
-from ppts_teleop.nodes.remote import Remote
 import pytest
-import rclpy
 
 
 class _Clock:
@@ -45,15 +43,6 @@ class _Logger:
 
     def info(self, message, **kwargs):
         pass
-
-
-@pytest.fixture
-def remote():
-    rclpy.init()
-    node = Remote()
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 @pytest.mark.ros

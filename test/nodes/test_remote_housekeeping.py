@@ -1,16 +1,6 @@
 """The remote's once-a-second work: the summary, then /diagnostics, each at the end of a period."""
-from ppts_teleop.nodes.remote import DIAGNOSTICS_PHASE, Remote, SUMMARY_PERIOD
+from ppts_teleop.nodes.remote import DIAGNOSTICS_PHASE, SUMMARY_PERIOD
 import pytest
-import rclpy
-
-
-@pytest.fixture
-def remote():
-    rclpy.init()
-    node = Remote()
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def _periods(remote, k_from, k_to, seen):
