@@ -29,6 +29,9 @@ had it. That spares the executor's timer path, a timers-manager thread waking th
 thread. An empty 1 kHz period on SCHED_FIFO missed 0-1 of 8000 deadlines paced, against 0.7-1.4 %
 as a timer, and took 0.14-0.15 cores against 0.18-0.20; remote and scara_sim alone missed 0 and
 0 of 13,000 periods paced, 72 and 7 as timers (docs/performance.md, phase 10).
+``guard`` (s): while a paced timer's next point is nearer than that, the loop starts no
+callback (it sleeps to the point), so that a callback started just before the point does not
+make the period late: a period is late by at most the longest callback minus ``guard``.
 Only the wall clock is paced: a simulated clock stands between /clock messages, so there the
 rcl timer (woken by the clock's jumps) stays.
 """
@@ -47,9 +50,10 @@ def clock_timers(node):
 class ClockTimer:
     """``node.create_timer(period, callback)`` that skips dispatches of an expiry not due."""
 
-    def __init__(self, node, period, callback):
+    def __init__(self, node, period, callback, guard=0.0):
         self._callback = callback
         self._node = node
+        self.guard_ns = int(guard * 1e9)     # paced: no callback started this near a point
         self.undue = 0                       # dispatches skipped: the timer was not due
         self.timer = node.create_timer(period, self._on_timer)
         self._period_ns = self.timer.timer_period_ns

@@ -22,8 +22,12 @@ the summary in one period, /diagnostics in another half a second later. Built to
 timer callback they held the thread 1.3-1.9 ms, and 1-3 periods started late every second
 (docs/performance.md, phase 10).
 
-joint_states is read from a raw subscription by the CDR codec (nodes/wire.py), cheaper than
-rclpy's conversion into a message (docs/performance.md); its type and QoS are unchanged.
+joint_states is read at the start of each control period, the newest state taken from its
+subscription (nodes/taken.py; depth 1), as ros2_control reads its hardware before the update: no
+callback per state, and the period acts on the freshest one. It is read raw, by the CDR codec
+(nodes/wire.py), cheaper than rclpy's conversion into a message (docs/performance.md); its type
+and QoS are unchanged. No other callback starts in the last ``CALLBACK_GUARD`` before a period
+(nodes/clock_timer.py): a command pose (0.2-0.4 ms of the thread) started there made it late.
 """
 import json
 import math
@@ -44,6 +48,7 @@ from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.log_throttle import LogThrottle
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.taken import never_called, served, take_all, Taken
 from ppts_teleop.nodes.wire import joint_state_image
 
 from rclpy.node import Node
@@ -55,6 +60,7 @@ JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catches up
 SUMMARY_PERIOD = 1.0     # s between two remote/summary messages (and two /diagnostics)
 DIAGNOSTICS_PHASE = 0.5  # s after a summary: /diagnostics, from that summary
+CALLBACK_GUARD = 0.3e-3  # s before a control period in which no callback starts (module doc)
 STATE_FIELDS = ('t,x1d0,x1d1,x10,x11,e10,e11,e20,e21,z10,z11,kc,lower0,lower1,upper0,upper1,'
                 'tau0,tau1,u0,u1,fired0,fired1')
 EVENT_FIELDS = 't,fired0,fired1,inter_event0,inter_event1'
@@ -123,13 +129,15 @@ class Remote(Node):
             LogThrottle(1.0) for _ in range(4))
         self.poses_received = 0      # input counts, read by the diagnostics' rate checks
         self.states_received = 0
+        self._taken = Taken()    # joint_states: taken by the period, never an executor callback
         self.state_sub = None if hardware is not None else self.create_subscription(
-            JointState, 'joint_states', self.on_joint_state, newest, raw=True)
+            JointState, 'joint_states', never_called, newest, raw=True,
+            callback_group=self._taken)
         self.enable_sub = self._enable_subscription(p.enable_topic, p.enable_button)
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
         self._timer_start = self._now()
-        self.timer = ClockTimer(self, self.loop.dt, self.on_control)
+        self.timer = ClockTimer(self, self.loop.dt, self.on_control, guard=CALLBACK_GUARD)
         self.diagnostics = Updater(self, SUMMARY_PERIOD, hardware_id='remote', timer=False)
         self.last_summary = None          # the summary published last (dict)
         self._next_summary = None         # node-clock s (from the first period)
@@ -148,6 +156,11 @@ class Remote(Node):
             f'trigger {t.kind} beta={list(t.beta)} gamma={list(t.gamma)} N m, '
             + ('feedback predicted over its measured age' if p.feedback.prediction else
                f'controller compensates {c.feedback_delay_steps} sample(s) of delay'))
+
+    @property
+    def subscriptions(self):
+        """Subscriptions an executor serves: not joint_states (taken at each period)."""
+        return served(super().subscriptions, getattr(self, '_taken', None))
 
     def on_parameters(self, config, names):
         """Apply a valid parameter set from the next control period (read-only ones refused)."""
@@ -194,10 +207,9 @@ class Remote(Node):
                 self._now(), len(msg.buttons) > button and msg.buttons[button] == 1),
             qos_profile_sensor_data)
 
-    def on_joint_state(self, data):
-        """Hand the newest joint position, velocity and effort (by joint name) to the loop."""
+    def on_joint_state(self, data, now):
+        """Hand a joint state's position, velocity and effort (by joint name) to the loop."""
         self.states_received += 1
-        now = self._now()
         msg = joint_state_image(data, self._codec)   # raw subscription: the serialized state
         try:
             names = msg.name
@@ -241,6 +253,8 @@ class Remote(Node):
         deadlines.tick(now)
         closed = self.closed_loop
         if closed is None:
+            for data, _ in take_all(self.state_sub):   # read: the newest joint state
+                self.on_joint_state(data, now)
             self._period(now)
         else:
             if self.last_wall_tick is not None:

@@ -173,3 +173,26 @@ def test_the_spin_loop_runs_each_due_period_and_sleeps_in_spin_once_to_the_next(
     # 20 sleeps of a period each, a call after each but the last (the stop came in it)
     assert executor.waits == [PERIOD_NS] * 20
     assert paced.calls == [5.0 * k for k in range(1, 20)]      # every point once, on time
+
+
+@pytest.mark.ros
+def test_no_callback_starts_inside_a_periods_guard_the_loop_sleeps_to_the_point():
+    made = _Paced()
+    try:
+        guarded = ClockTimer(made.node, PERIOD_NS * 1e-9, lambda: made.calls.append(made.now_ms()),
+                             guard=0.002)
+        guarded.pace()
+        executor = _SleepingExecutor(made, stop_after=5)
+        executor.stop = runtime._StopFlag()
+        slept = []
+
+        def sleep(seconds):             # the guard's sleep moves the test's clock too
+            slept.append(round(seconds * 1e9))
+            made.set_time(made.clock.now().nanoseconds - T0_NS + round(seconds * 1e9))
+        runtime._spin(executor, executor.stop, made.context, [guarded], sleep=sleep)
+        # callbacks are served up to 2 ms before each point, the last 2 ms are slept
+        assert executor.waits == [PERIOD_NS - 2_000_000] * 5
+        assert slept == [2_000_000] * 4
+        assert made.calls == [5.0, 10.0, 15.0, 20.0]
+    finally:
+        made.close()
