@@ -19,7 +19,7 @@ a command and fresh feedback are present; it is not restarted by stale data.
 
 The once-a-second work runs at the end of a control period, where the next one is furthest:
 the summary in one period, /diagnostics in another half a second later. Built together in one
-timer callback they held the thread 1.3-1.9 ms, and 1-3 periods started late every second
+timer callback they held the thread 1.2-3.8 ms, and 1-3 periods started late every second
 (docs/performance.md, phase 10).
 
 joint_states is read at the start of each control period, the newest state taken from its
