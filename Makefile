@@ -26,6 +26,8 @@ $(STAMPS)/build: $(INSTALLED) package.xml setup.py setup.cfg $(wildcard config/*
 	export AMENT_PREFIX_PATH="$(CURDIR)/$(VENV)"; source $(VENV)/bin/activate; \
 	  mkdir -p $(STAMPS); flock $(STAMPS)/build.lock colcon build --symlink-install --event-handlers console_cohesion- summary- > $(STAMPS)/build.log 2>&1 \
 	  || { cat $(STAMPS)/build.log; exit 1; }
+	@# numba's kernels compiled into their on-disk cache now, not in a node's first control periods
+	$(PY) -m ppts_teleop.core.numerics
 	@touch $@
 
 setup: $(INSTALLED)

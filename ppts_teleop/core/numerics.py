@@ -24,11 +24,12 @@ try:
 except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
     numba = None  # type: ignore[assignment]
 
-__all__ = ['ENV', 'available', 'compiled_default', 'forced', 'kernel', 'use_compiled',
+__all__ = ['ENV', 'KERNELS', 'available', 'compiled_default', 'forced', 'kernel', 'use_compiled',
            'warm_up']
 
 ENV = 'PPTS_NUMERICS'
 _forced: List[bool] = []
+KERNELS: List[Any] = []         # every kernel made by :func:`kernel`, in import order
 F = TypeVar('F', bound=Callable[..., Any])
 
 
@@ -65,7 +66,9 @@ def kernel(fn: F) -> F:
     """Compile ``fn`` with numba (nopython, cached, IEEE arithmetic); identity without numba."""
     if numba is None:
         return fn
-    return cast(F, numba.njit(cache=True, nogil=True, fastmath=False)(fn))
+    compiled = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
+    KERNELS.append(compiled)
+    return cast(F, compiled)
 
 
 def warm_up() -> float:
@@ -73,7 +76,8 @@ def warm_up() -> float:
     Compile (or load from the cache) every kernel with the argument types the core uses.
 
     Returns the wall time (s).  Runs a few steps of the planar and SCARA controllers, plants,
-    predictor and reference generator.
+    predictor and reference generator: every kernel of :data:`KERNELS` is called, so that no
+    control period of a node compiles one (a compile takes 0.1-0.4 s).
     """
     import numpy as np
 
@@ -111,7 +115,8 @@ def warm_up() -> float:
     gen = ReferenceGenerator(ReferenceConfig(), n=2, compiled=True)
     gen.add_sample(0.0, 0.0, [0.1, 0.2])
     gen.add_sample(0.01, 0.01, [0.2, 0.3])
-    gen.step(0.02)
+    gen.step(0.02)                      # the first step only starts the step grid
+    gen.step(0.02 + gen.config.dt)      # one filter step
     return time.perf_counter() - started
 
 

@@ -351,3 +351,57 @@ def test_every_kernel_is_cached_on_disk():
         assert fn.nopython_signatures, fn                   # compiled in nopython mode
         assert type(fn._cache).__name__ == 'FunctionCache', fn
         assert fn.stats.cache_hits or fn.stats.cache_misses, fn
+
+
+# A fresh interpreter: warm_up() alone, then the remote's and the plant's loops on the shipped
+# params (a replay); prints each kernel's signatures after each.
+_COVERAGE = """
+import importlib, json, pkgutil, sys
+from pathlib import Path
+import ppts_teleop.core
+from ppts_teleop.core import numerics
+for info in pkgutil.walk_packages(ppts_teleop.core.__path__, 'ppts_teleop.core.'):
+    importlib.import_module(info.name)
+def signatures():
+    return {k.py_func.__qualname__: sorted(map(str, k.signatures)) for k in numerics.KERNELS}
+before = signatures()
+numerics.warm_up()
+warm = signatures()
+from ppts_teleop.core.operator import OperatorConfig, OperatorHand
+from ppts_teleop.core.teleop_pipeline import HandSample, TeleopPipeline
+from ppts_teleop.tools.replay import pipeline_params
+hands = [OperatorHand(OperatorConfig(seed=k + 1)) for k in range(2)]
+samples = [HandSample(k / 200 + 3e-4, side, k / 200, tuple(hand.sample(k / 200)))
+           for k in range(400) for side, hand in zip(('left', 'right'), hands)]
+result = TeleopPipeline(*pipeline_params(Path(sys.argv[1]))).run(samples, t_end=2.5)
+json.dump({'before': before, 'warm': warm, 'run': signatures(),
+           'periods': len(result.t)}, sys.stdout)
+"""
+
+
+def test_warm_up_compiles_every_kernel_a_node_calls():
+    """
+    After warm_up() alone every kernel has its signature, and a replay adds none.
+
+    A kernel left out of warm_up() is compiled in a node's first control period that calls it
+    (0.35 s for the reference filter on a cold cache: a stall of the remote's first tracking
+    periods, thousands of violating periods in a fresh clone's first demo).
+    """
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    config = Path(__file__).resolve().parents[2] / 'config'
+    out = subprocess.run([sys.executable, '-c', _COVERAGE, str(config)], check=True,
+                         capture_output=True, text=True, timeout=600).stdout
+    seen = json.loads(out)
+    assert len(seen['warm']) >= 13                    # every module's kernels were imported
+    assert all(not sigs for sigs in seen['before'].values())
+    # (a kernel called only by other kernels keeps no signature of its own once loaded)
+    for name in ('practical_step2', 'rk4_run2', 'rk4_brake2', '_exp_bounds', '_filter_step'):
+        assert seen['warm'][name], name
+    assert seen['periods'] > 1500                      # the replay ran its control periods
+    compiled_by_the_run = {name: sigs for name, sigs in seen['run'].items()
+                           if sigs != seen['warm'][name]}
+    assert compiled_by_the_run == {}
