@@ -29,13 +29,17 @@ had it. That spares the executor's timer path, a timers-manager thread waking th
 thread. An empty 1 kHz period on SCHED_FIFO missed 0-1 of 8000 deadlines paced, against 0.7-1.4 %
 as a timer, and took 0.14-0.15 cores against 0.18-0.20; remote and scara_sim alone missed 0 and
 0 of 13,000 periods paced, 72 and 7 as timers (docs/performance.md, phase 10).
-``guard`` (s): while a paced timer's next point is nearer than that, the loop starts no
-callback (it sleeps to the point), so that a callback started just before the point does not
-make the period late: a period is late by at most the longest callback minus ``guard``.
 Only the wall clock is paced: a simulated clock stands between /clock messages, so there the
-rcl timer (woken by the clock's jumps) stays.
+rcl timer (woken by the clock's jumps) stays. A paced timer reads the wall clock as
+``time.time_ns()`` (CLOCK_REALTIME, the source of rcl's system and inactive ROS time: 0.09 µs
+against 4.4 µs for ``Clock.now()``, which builds a ``Time``); the spin loop asks once per slice
+whether the node clock has since turned to simulated time (``check_clock``), and from then on
+it reads the node clock.
 """
+import time
 import weakref
+
+from rclpy.clock import ClockType
 
 __all__ = ['ClockTimer', 'clock_timers']
 
@@ -50,14 +54,14 @@ def clock_timers(node):
 class ClockTimer:
     """``node.create_timer(period, callback)`` that skips dispatches of an expiry not due."""
 
-    def __init__(self, node, period, callback, guard=0.0):
+    def __init__(self, node, period, callback):
         self._callback = callback
         self._node = node
-        self.guard_ns = int(guard * 1e9)     # paced: no callback started this near a point
         self.undue = 0                       # dispatches skipped: the timer was not due
         self.timer = node.create_timer(period, self._on_timer)
         self._period_ns = self.timer.timer_period_ns
-        self._clock = None                   # paced: the node clock, and ...
+        self._clock = None                   # paced: the node clock, its reader (ns) and
+        self._now_ns = None
         self._next_ns = 0                    # ... the grid point of the next call (ns)
         self.regrids = 0                     # paced: the clock went back, the grid restarted
         _BY_NODE.setdefault(node, []).append(self)
@@ -78,6 +82,18 @@ class ClockTimer:
         self._node.destroy_timer(self.timer)
         self.timer = None
         self._clock = clock
+        self._now_ns = self._clock_now_ns
+        self.check_clock()
+
+    def check_clock(self):
+        """Paced: read the wall clock directly while the node clock is the wall clock."""
+        clock = self._clock
+        wall = clock.clock_type in (ClockType.ROS_TIME, ClockType.SYSTEM_TIME) and \
+            not getattr(clock, 'ros_time_is_active', False)
+        self._now_ns = time.time_ns if wall else self._clock_now_ns
+
+    def _clock_now_ns(self):
+        return self._clock.now().nanoseconds
 
     def run_if_due(self):
         """
@@ -87,7 +103,7 @@ class ClockTimer:
         does. A next point more than a period away means the clock went back: the grid starts
         again one period from now.
         """
-        now = self._clock.now().nanoseconds
+        now = self._now_ns()
         left = self._next_ns - now
         if left > 0:
             if left > self._period_ns:

@@ -26,8 +26,11 @@ joint_states is read at the start of each control period, the newest state taken
 subscription (nodes/taken.py; depth 1), as ros2_control reads its hardware before the update: no
 callback per state, and the period acts on the freshest one. It is read raw, by the CDR codec
 (nodes/wire.py), cheaper than rclpy's conversion into a message (docs/performance.md); its type
-and QoS are unchanged. No other callback starts in the last ``CALLBACK_GUARD`` before a period
-(nodes/clock_timer.py): a command pose (0.2-0.4 ms of the thread) started there made it late.
+and QoS are unchanged. The command poses that came since the last period are taken before it,
+arriving at its start, as the replay's pipeline delivers them (core/teleop_pipeline.py). So no
+callback runs between periods (a command pose took 0.2-0.45 ms of the thread, and started just
+before a period made it late), and the thread wakes once a period, not once more per pose
+(docs/performance.md, phase 11).
 """
 import json
 import math
@@ -60,7 +63,6 @@ JOINT_NAMES = ('scara_joint1', 'scara_joint2')
 LOCKSTEP_CATCH_UP = 1.0  # s of missed control periods an in-process plant catches up
 SUMMARY_PERIOD = 1.0     # s between two remote/summary messages (and two /diagnostics)
 DIAGNOSTICS_PHASE = 0.5  # s after a summary: /diagnostics, from that summary
-CALLBACK_GUARD = 0.3e-3  # s before a control period in which no callback starts (module doc)
 STATE_FIELDS = ('t,x1d0,x1d1,x10,x11,e10,e11,e20,e21,z10,z11,kc,lower0,lower1,upper0,upper1,'
                 'tau0,tau1,u0,u1,fired0,fired1')
 EVENT_FIELDS = 't,fired0,fired1,inter_event0,inter_event1'
@@ -93,8 +95,9 @@ class Remote(Node):
         self.state_pub = self.create_publisher(Float64MultiArray, 'remote/controller_state', 100)
         self.event_pub = self.create_publisher(Float64MultiArray, 'remote/trigger_events', 100)
         self.summary_pub = self.create_publisher(String, 'remote/summary', 10)
+        self._taken = Taken()   # inputs taken by the period, never an executor callback
         self.pose_sub = self.create_subscription(PoseStamped, 'delayed/command_pose',
-                                                 self.on_pose, 100)
+                                                 never_called, 100, callback_group=self._taken)
         # Only the newest joint state matters: depth 1, best effort (no backlog to work off).
         newest = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                             history=HistoryPolicy.KEEP_LAST)
@@ -129,7 +132,6 @@ class Remote(Node):
             LogThrottle(1.0) for _ in range(4))
         self.poses_received = 0      # input counts, read by the diagnostics' rate checks
         self.states_received = 0
-        self._taken = Taken()    # joint_states: taken by the period, never an executor callback
         self.state_sub = None if hardware is not None else self.create_subscription(
             JointState, 'joint_states', never_called, newest, raw=True,
             callback_group=self._taken)
@@ -137,7 +139,7 @@ class Remote(Node):
         self.deadlines = DeadlineMonitor(self.loop.dt)  # timer ticks > dt/2 late, skipped
         # The rcl timer's periods are due on a grid from its creation, whenever the spin starts.
         self._timer_start = self._now()
-        self.timer = ClockTimer(self, self.loop.dt, self.on_control, guard=CALLBACK_GUARD)
+        self.timer = ClockTimer(self, self.loop.dt, self.on_control)
         self.diagnostics = Updater(self, SUMMARY_PERIOD, hardware_id='remote', timer=False)
         self.last_summary = None          # the summary published last (dict)
         self._next_summary = None         # node-clock s (from the first period)
@@ -159,7 +161,7 @@ class Remote(Node):
 
     @property
     def subscriptions(self):
-        """Subscriptions an executor serves: not joint_states (taken at each period)."""
+        """Subscriptions an executor serves: not the poses, not joint_states (taken)."""
         return served(super().subscriptions, getattr(self, '_taken', None))
 
     def on_parameters(self, config, names):
@@ -178,10 +180,9 @@ class Remote(Node):
     def _seconds(self, stamp):
         return stamp.sec + 1e-9 * stamp.nanosec - self.epoch
 
-    def on_pose(self, msg):
-        """Map a command pose to joint angles and add it to the reference."""
+    def on_pose(self, msg, now):
+        """Map a command pose to joint angles and add it to the reference (arrival: now)."""
         self.poses_received += 1
-        now = self._now()
         position = msg.pose.position
         result = self.loop.on_pose(now, self._seconds(msg.header.stamp),
                                    [position.x, position.y, position.z])
@@ -251,6 +252,8 @@ class Remote(Node):
             deadlines.due = self._timer_start + dt * math.floor(
                 (now - self._timer_start) / dt + 1e-6)
         deadlines.tick(now)
+        for msg, _ in take_all(self.pose_sub, raw=False):   # the command poses that came
+            self.on_pose(msg, now)
         closed = self.closed_loop
         if closed is None:
             for data, _ in take_all(self.state_sub):   # read: the newest joint state

@@ -22,9 +22,12 @@ warning and the node runs on with the default scheduling.
 
 Pacing: the nodes' wall-clock periods (nodes/clock_timer.py) are run by the spin loop itself
 between the executor's callbacks, which waits for them in ``spin_once`` up to the next period's
-point (or its guard: clock_timer.py): one thread hop less per period than the executor's timer
-(docs/performance.md, phase 10). Not with ``PPTS_EXECUTOR`` = ``multi`` (its callbacks run
-beside the loop) and not on simulated time: those periods stay rcl timers.
+point: one thread hop less per period than the executor's timer (docs/performance.md, phase 10).
+Not with ``PPTS_EXECUTOR`` = ``multi`` (its callbacks run beside the loop) and not on simulated
+time: those periods stay rcl timers. A wake-up is the dearest thing a period does (about 50 us
+of CPU on a 2-core virtual machine, docs/performance.md, phase 11): the loop blocks once per
+period, and it asks the context and the clocks (``ClockTimer.check_clock``) once per
+``SPIN_SLICE``, not on every pass.
 
 Profiling: with ``PPTS_PROFILE`` = a folder, the spin (every callback) runs under cProfile on
 the spinning thread's CPU time and the statistics go to ``<folder>/<node>-<pid>.prof`` at the
@@ -289,26 +292,27 @@ def run_nodes(factories, args=None, multithreaded=False, numerics=False):
     return 0
 
 
-def _spin(executor, stop, context, paced, sleep=time.sleep):
+def _spin(executor, stop, context, paced):
     """Spin until the stop; run the ``paced`` ClockTimers' due periods first, between callbacks."""
     if not paced:
         while not stop.requested and context.ok():
             executor.spin_until_future_complete(stop.future, timeout_sec=SPIN_SLICE)
         return
-    while not stop.requested and context.ok():
-        wait = spin = SPIN_SLICE_NS
+    checked = -SPIN_SLICE_NS
+    while not stop.requested:
+        if time.monotonic_ns() - checked >= SPIN_SLICE_NS:   # once a slice: 2-4 us of locks
+            if not context.ok():
+                break
+            for timer in paced:
+                timer.check_clock()
+            checked = time.monotonic_ns()
+        wait = SPIN_SLICE_NS
         for timer in paced:
             left = timer.run_if_due()
             if left < wait:
                 wait = left
-            if left - timer.guard_ns < spin:
-                spin = left - timer.guard_ns
-        if wait <= 0:      # a period ran: look again before serving anything
-            continue
-        if spin > 0:       # serve one callback, or sleep, until a period's guard begins
-            executor.spin_once(timeout_sec=spin * 1e-9)
-        else:              # inside a guard: no callback starts, sleep to the period
-            sleep(wait * 1e-9)
+        if wait > 0:       # serve one callback, or sleep, until the next period is due
+            executor.spin_once(timeout_sec=wait * 1e-9)
 
 
 def run_node(factory, args=None, numerics=False):

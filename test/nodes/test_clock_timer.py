@@ -1,4 +1,6 @@
 """clock_timer: one callback per expiry under the EventsExecutor; paced by the spin loop."""
+import time
+
 from ppts_teleop.nodes import runtime
 from ppts_teleop.nodes.clock_timer import clock_timers, ClockTimer
 import pytest
@@ -175,24 +177,53 @@ def test_the_spin_loop_runs_each_due_period_and_sleeps_in_spin_once_to_the_next(
     assert paced.calls == [5.0 * k for k in range(1, 20)]      # every point once, on time
 
 
+class _CountedContext:
+    """A context whose ``ok()`` calls are counted; ``ok_until`` calls say True, then False."""
+
+    def __init__(self, ok_until=10 ** 9):
+        self.calls, self.ok_until = 0, ok_until
+
+    def ok(self):
+        self.calls += 1
+        return self.calls <= self.ok_until
+
+
 @pytest.mark.ros
-def test_no_callback_starts_inside_a_periods_guard_the_loop_sleeps_to_the_point():
+def test_the_spin_loop_asks_the_context_once_a_slice_and_stops_when_it_is_shut_down(paced):
+    paced.timer.pace()
+    executor = _SleepingExecutor(paced, stop_after=40)
+    executor.stop = runtime._StopFlag()
+    context = _CountedContext()
+    started = time.monotonic_ns()
+    runtime._spin(executor, executor.stop, context, [paced.timer])
+    elapsed = time.monotonic_ns() - started
+    assert len(executor.waits) == 40 and len(paced.calls) == 39     # 79 passes of the loop
+    assert 1 <= context.calls <= 1 + elapsed // runtime.SPIN_SLICE_NS  # not one per pass
+    executor = _SleepingExecutor(paced, stop_after=10 ** 6)
+    executor.stop = runtime._StopFlag()
+    runtime._spin(executor, executor.stop, _CountedContext(ok_until=0), [paced.timer])
+    assert executor.waits == []                  # shut down: the loop ends at its first check
+
+
+@pytest.mark.ros
+def test_a_paced_timer_reads_the_wall_clock_directly_until_its_clock_turns_simulated():
     made = _Paced()
     try:
-        guarded = ClockTimer(made.node, PERIOD_NS * 1e-9, lambda: made.calls.append(made.now_ms()),
-                             guard=0.002)
-        guarded.pace()
-        executor = _SleepingExecutor(made, stop_after=5)
+        made.clock._set_ros_time_is_active(False)          # the wall clock
+        made.node.destroy_timer(made.timer.timer)
+        made.timer = ClockTimer(made.node, PERIOD_NS * 1e-9,
+                                lambda: made.calls.append(made.now_ms()))
+        made.timer.pace()
+        assert made.timer._now_ns is time.time_ns        # no rclpy Time per reading
+        assert 0 < made.timer.run_if_due() <= PERIOD_NS   # the grid's next point, wall time
+        made.clock._set_ros_time_is_active(True)           # use_sim_time turned on, running
+        made.set_time(0)
+        executor = _SleepingExecutor(made, stop_after=3)
         executor.stop = runtime._StopFlag()
-        slept = []
-
-        def sleep(seconds):             # the guard's sleep moves the test's clock too
-            slept.append(round(seconds * 1e9))
-            made.set_time(made.clock.now().nanoseconds - T0_NS + round(seconds * 1e9))
-        runtime._spin(executor, executor.stop, made.context, [guarded], sleep=sleep)
-        # callbacks are served up to 2 ms before each point, the last 2 ms are slept
-        assert executor.waits == [PERIOD_NS - 2_000_000] * 5
-        assert slept == [2_000_000] * 4
-        assert made.calls == [5.0, 10.0, 15.0, 20.0]
+        runtime._spin(executor, executor.stop, made.context, [made.timer])
+        # the loop's check found the simulated clock: the grid restarted on it, the calls
+        # followed it
+        assert made.timer._now_ns is not time.time_ns and made.timer.regrids == 1
+        assert made.calls == [5.0, 10.0]
     finally:
         made.close()

@@ -54,7 +54,7 @@ def test_a_burst_of_repeated_poses_makes_one_warning(remote):
     msg = PoseStamped()
     msg.header.stamp = remote.get_clock().now().to_msg()
     for _ in range(31):
-        remote.on_pose(msg)
+        remote.on_pose(msg, remote._now())
     assert remote.loop.stats.duplicates == 30
     assert len(logger.lines) == 1 and 'repeats the newest one' in logger.lines[0]
     assert remote._log_dropped.suppressed == 29
