@@ -66,6 +66,10 @@ class ClockTimer:
         self.regrids = 0                     # paced: the clock went back, the grid restarted
         _BY_NODE.setdefault(node, []).append(self)
 
+    def counts(self):
+        """Return the diagnostics keys: undue dispatches skipped, grid restarts (paced)."""
+        return {'timer_undue': self.undue, 'timer_regrids': self.regrids}
+
     def can_pace(self):
         """Tell whether the node clock is the wall clock (not simulated), timer not paced."""
         node = self._node

@@ -99,7 +99,8 @@ class HapticDevice(Node):
         status.summary(WARN if silent else OK, 'scripted dropout' if silent else 'streaming')
         status.add('published', self.published)
         status.add('silent_ticks', self.silent_ticks)
-        status.add('timer_undue', self.timer.undue)     # clock_timer.py
+        for key, value in self.timer.counts().items():     # clock_timer.py
+            status.add(key, value)
         status.add('t_since_start_s', f'{t:.3f}')
 
 

@@ -213,7 +213,7 @@ class Master(Node):
         stats['clock_resets'] = self.loop.clock_resets
         stats.update(self.loop.clock.counts())
         stats['hand_dropouts'] = self.hand_dropouts
-        stats['timer_undue'] = self.timer.undue     # clock_timer.py
+        stats.update(self.timer.counts())           # clock_timer.py
         stats['clutch'] = 'held' if self.clutch.pressed else 'released'
         stats['clutch_engagements'] = self.clutch.engagements
         for key, value in stats.items():

@@ -15,9 +15,11 @@ thus wakes about once per message instead of every ``tick``; the release error i
 executor's wake-up latency, and ``tick`` (default 1 ms) bounds how often it can fire.
 
 Measured delay: release - arrival on the node clock, published per released message on
-``relay/achieved_delay`` (std_msgs/Float64, s) and summarised (p50/p99) on ``/diagnostics`` at
-1 Hz; for types with a ``header`` (``measure_stamp``), release - header.stamp is summarised
-there too. QoS: reliable, depth ``qos_depth`` (``reliable: false`` for best effort).
+``relay/achieved_delay`` (std_msgs/Float64, s; only while it has a subscriber: a publish costs
+the thread about as much as the release it measures, docs/performance.md) and summarised
+(p50/p99) on ``/diagnostics`` at 1 Hz; for types with a ``header`` (``measure_stamp``),
+release - header.stamp is summarised there too. QoS: reliable, depth ``qos_depth``
+(``reliable: false`` for best effort).
 """
 from collections import deque
 import importlib
@@ -181,8 +183,9 @@ class Relay(Node):
         for t_arrival, (i, data) in self.link.pop_due(now):
             pubs[i].publish(data)
             released[i] += 1
-            delay_msg.data = now - t_arrival
-            delay_pub.publish(delay_msg)
+            if delay_pub.get_subscription_count():
+                delay_msg.data = now - t_arrival
+                delay_pub.publish(delay_msg)
             if stamped[i]:
                 self._measure_stamp(i, data, now)
         self._arm(now)

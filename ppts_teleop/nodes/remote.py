@@ -358,7 +358,7 @@ class Remote(Node):
         # Periods started > 10 ms after the one before, and the longest such gap (s).
         summary['control_stalls'] = self.deadlines.stalls
         summary['control_gap_max'] = self.deadlines.gap_max
-        summary['timer_undue'] = self.timer.undue   # clock_timer.py
+        summary.update(self.timer.counts())   # clock_timer.py
         # More than one publisher on an input (a second master or simulator): reported.
         summary['command_publishers'] = self.count_publishers(self.pose_sub.topic_name)
         summary['feedback_publishers'] = 1 if self.state_sub is None else \

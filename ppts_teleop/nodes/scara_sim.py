@@ -7,7 +7,11 @@ kept). Publishes ``joint_states`` (sensor_msgs/JointState: position rad, velocit
 the applied actuator torque N m) at ``publish_rate`` and ``/diagnostics`` at 1 Hz.
 
 A command is applied from the time it arrives (zero-order hold); a late tick that integrates a
-backlog switches to it at the plant step of its arrival, not retroactively. The hold is watched
+backlog switches to it at the plant step of its arrival, not retroactively. The commands are
+taken by the tick before it integrates (nodes/taken.py), each held from its arrival: the DDS
+reception time on the wall clock (the time of rcl's wall clock), the tick's time on simulated
+time. So no callback (a wake-up of the thread, its dearest cost: docs/performance.md, phase 11)
+runs per command. The hold is watched
 (core/command_watchdog.py): with no valid command for ``command_timeout`` (node clock) the plant
 brakes, effort -``brake_damping`` v clipped to the limits, until the next valid command (also
 before the first one); counted (``command_timeouts``), WARN on ``/diagnostics`` ("no effort
@@ -31,6 +35,7 @@ from ppts_teleop.nodes.diagnostics import FrequencyStatus, OK, Updater, WARN
 from ppts_teleop.nodes.log_throttle import LogThrottle
 from ppts_teleop.nodes.params import declare_params
 from ppts_teleop.nodes.runtime import exit_with, run_node
+from ppts_teleop.nodes.taken import never_called, served, take_all, Taken
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -67,12 +72,14 @@ class ScaraSim(Node):
         self.driven = driven
         self.decimation = p.observation_decimation if driven else 1
         self.ticks = 0
+        self._taken = Taken()      # the commands: taken by the tick, never an executor callback
         if driven:
             self.command_sub = None
             self.timer = None
         else:
             self.command_sub = self.create_subscription(
-                Float64MultiArray, 'effort_controller/commands', self.on_command, 10)
+                Float64MultiArray, 'effort_controller/commands', never_called, 10,
+                callback_group=self._taken)
             self.timer = ClockTimer(self, 1.0 / p.publish_rate, self.on_tick)
         self.diagnostics = Updater(self, 1.0, hardware_id='scara_sim')
         self.diagnostics.add('simulation', self.on_diagnostics)
@@ -91,22 +98,37 @@ class ScaraSim(Node):
         self.hardware.max_catch_up = config.max_catch_up
         self.get_logger().info(f'max_catch_up now {config.max_catch_up} s')
 
+    @property
+    def subscriptions(self):
+        """Subscriptions an executor serves: not the commands (taken at each tick)."""
+        return served(super().subscriptions, getattr(self, '_taken', None))
+
     def _now(self):
         return self._clock.now().nanoseconds * 1e-9
 
-    def on_command(self, msg):
-        """Hold a finite torque command of the right length from its arrival on, else count it."""
-        if not self.hardware.write(msg.data, at=self._now()) and self._log_rejected.due():
+    def take_commands(self, now):
+        """Hold each command that came since the last tick from its arrival (module doc)."""
+        taken = take_all(self.command_sub, raw=False)
+        if taken:
+            wall = not self._clock.ros_time_is_active
+            for msg, info in taken:
+                arrival = info['received_timestamp'] * 1e-9 if wall else now
+                self.on_command(msg, min(arrival, now))
+
+    def on_command(self, msg, arrival):
+        """Hold a finite torque command of the right length from ``arrival`` (s), else count it."""
+        if not self.hardware.write(msg.data, at=arrival) and self._log_rejected.due():
             self.get_logger().warn(
                 f'rejected effort command {list(msg.data)} (need {self.model.nq} finite '
                 f'values); {self.hardware.stats["commands_rejected"]} so far')
 
     def on_tick(self):
-        """Integrate the plant up to the clock's now and publish the state."""
+        """Take the commands, integrate the plant up to the clock's now, publish the state."""
         try:
             now = self._now()
             if now <= 0.0:
                 return  # use_sim_time without /clock yet
+            self.take_commands(now)
             self.hardware.advance(now)
             self.publish_state()
         except Exception:
@@ -147,7 +169,8 @@ class ScaraSim(Node):
         values['braking'] = watchdog.braking
         values['command_timeouts'] = watchdog.timeouts
         values['states_published'] = self.states_published
-        values['timer_undue'] = 0 if self.timer is None else self.timer.undue
+        if self.timer is not None:
+            values.update(self.timer.counts())      # clock_timer.py
         values['sim_time'] = self.plant.t
         values['q'] = self.plant.q.tolist()
         values['v'] = self.plant.v.tolist()

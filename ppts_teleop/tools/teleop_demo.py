@@ -36,6 +36,8 @@ RECORDED = ['/haptic/left/pose', '/haptic/right/pose', '/master/command_pose',
 # when both are runnable the controller's period goes first (docs/performance.md, phase 9).
 BACKGROUND = 15
 REALTIME_PRIORITY = 10
+# The remote's params on top of remote.yaml in the demo and bench_stack (config/remote_demo.yaml).
+REMOTE_OVERLAY = 'remote_demo.yaml'
 REMOTE_PRIORITY_STEP = 10
 # remote_composed: joint_states (not the control path there) every 10th control period.
 OBSERVATION_DECIMATION = 10
@@ -83,8 +85,13 @@ def parse_args(argv):
     parser.add_argument('--record-joint-states', action='store_true',
                         help='also record the 1 kHz joint_states topic')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--remote-overlay', default=REMOTE_OVERLAY, metavar='FILE',
+                        help='a params file of the remote read after remote.yaml (default: '
+                        f'config/{REMOTE_OVERLAY}, the dynamic trigger at lower gains; '
+                        "'': remote.yaml alone, the paper's static trigger)")
     parser.add_argument('--trigger', choices=('periodic', 'static', 'dynamic'), default=None,
-                        help='the event trigger of the remote (default: that of remote.yaml)')
+                        help='the event trigger of the remote (default: that of the overlay, '
+                        'else of remote.yaml)')
     parser.add_argument('--remote-param', action='append', default=[], metavar='NAME:=VALUE',
                         help='override a parameter of the remote, nested names dotted '
                         '(controller.budget2:=0.2, trigger.beta:=[0.3,0.3]; repeatable)')
@@ -128,7 +135,8 @@ def remote_priority(realtime_priority: int) -> int:
 
 
 def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
-                remote_ready=None, remote_params=None, robot_first=False):
+                remote_ready=None, remote_params=None, robot_first=False,
+                remote_overlay=REMOTE_OVERLAY):
     """
     Start recorder, plant, remote, relay, master and both devices; return the recorder.
 
@@ -137,7 +145,8 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
     once and runs on). The operator side starts once ``remote_ready()`` returns (if given), so
     that the remote side's start-up does not starve the devices, and this returns once the
     operator's processes have started up (:func:`wait_ready`). ``remote_params`` override the
-    remote's parameters. ``robot_first`` (two hosts): the robot's processes start up before
+    remote's parameters, and ``remote_overlay`` (a params file in config/, '' for none) comes
+    after remote.yaml. ``robot_first`` (two hosts): the robot's processes start up before
     the recorder and everything else of the operator's side start (docs/deployment.md, step 4).
     """
     topics = RECORDED + (['/joint_states'] if record_joint_states else [])
@@ -148,8 +157,10 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
     recorder = None if robot_first else start_recorder()
     timed = {'realtime_priority': realtime_priority} if realtime_priority else {}
     controller = {'realtime_priority': remote_priority(realtime_priority)} if timed else {}
+    remote_files = [config_file('remote.yaml')] + \
+        ([config_file(remote_overlay)] if remote_overlay else [])
     if composed:  # joint_states is for tools only there: decimated as controller_state is
-        robot = [graph.start('remote_composed', params_files=[config_file('remote.yaml'),
+        robot = [graph.start('remote_composed', params_files=[*remote_files,
                                                               config_file('scara_sim.yaml')],
                              params={**controller,
                                      'observation_decimation': OBSERVATION_DECIMATION,
@@ -157,7 +168,7 @@ def start_graph(graph, out, composed, record_joint_states, realtime_priority=0,
     else:
         robot = [graph.start('scara_sim', params_files=[config_file('scara_sim.yaml')],
                              params=timed),
-                 graph.start('remote', params_files=[config_file('remote.yaml')],
+                 graph.start('remote', params_files=remote_files,
                              params={**controller, **(remote_params or {})})]
     if robot_first:
         wait_ready(robot)
@@ -268,7 +279,8 @@ def run(args, placement=None, robot_first=False):
         progress = Progress(args.quiet, start=not robot_first)
         start_graph(graph, out, args.composed, args.record_joint_states,
                     args.realtime_priority, remote_ready=progress.wait_remote,
-                    remote_params=remote_params, robot_first=robot_first)
+                    remote_params=remote_params, robot_first=robot_first,
+                    remote_overlay=args.remote_overlay)
         started = time.monotonic()  # the operator's side runs from now
         while time.monotonic() - started < args.duration:
             time.sleep(0.5)
@@ -303,7 +315,9 @@ def run(args, placement=None, robot_first=False):
                 'executor': env.get(EXECUTOR_ENV, 'events'),
                 'dds_transports': env.get(TRANSPORTS_ENV, 'DEFAULT'),
                 'realtime_priority': args.realtime_priority,
-                'remote_realtime_priority': remote_priority(args.realtime_priority)}
+                'remote_realtime_priority': remote_priority(args.realtime_priority),
+                'remote_params_files': ['remote.yaml'] + ([args.remote_overlay]
+                                                          if args.remote_overlay else [])}
     if 'after' in cpu:
         shares = cpu_shares(cpu['before'], cpu['after'], cpu['t1'] - cpu['t0'])
         run_info.update(cpu_cores=shares, cpu_cores_total=round(sum(shares.values()), 3),

@@ -206,6 +206,7 @@ def write_markdown(out, fig):
     lines = ['# Teleoperation run', '',
              f"Run of {_fmt(fig.get('duration'))} s, {fig.get('layout', '?')} layout, "
              f"{fig.get('executor', '?')} executor, DDS over {fig.get('dds_transports', '?')}; "
+             f"the remote's params {' + '.join(fig.get('remote_params_files', ['?']))}; "
              f"settling time T = {_fmt(fig.get('T'))} s. "
              'Guarantees are stated on z1 = e1 + Δkc (Theorem 1 bounds z1, not e1).', '',
              '| figure | value |', '|---|---|']

@@ -27,6 +27,16 @@ def test_installed_params_files_equal_the_schemas(name):
     assert differences(CONFIG / name) == []
 
 
+def test_the_demos_remote_overlay_is_valid_on_top_of_remote_yaml():
+    """config/remote_demo.yaml names remote parameters only, and with remote.yaml builds."""
+    from ppts_teleop.core.params.schema import read_params_file
+    overlay = read_params_file(CONFIG / 'remote_demo.yaml', SCHEMA.node)
+    assert overlay and set(overlay) <= set(SCHEMA.by_name)
+    config = SCHEMA.build({**read_params_file(CONFIG / 'remote.yaml', SCHEMA.node), **overlay})
+    assert config.trigger.kind == 'dynamic'
+    assert (config.controller.budget1, config.controller.budget2) == (0.055, 0.165)
+
+
 def test_a_default_that_disagrees_with_the_file_is_found(tmp_path):
     """The check fails when a default in the file and in the schema differ, or a name is old."""
     text = (CONFIG / 'remote.yaml').read_text().replace('budget1: 0.1', 'budget1: 0.5')

@@ -150,7 +150,8 @@ def test_a_paced_timer_keeps_the_timers_grid_skips_missed_points_and_regrids_on_
     assert paced.timer.run_if_due() == PERIOD_NS and paced.timer.regrids == 1
     paced.set_time(6_000_000)
     assert paced.timer.run_if_due() == 0 and paced.calls[-1] == 6.0
-    assert len(paced.calls) == 4 and paced.timer.undue == 0
+    assert len(paced.calls) == 4
+    assert paced.timer.counts() == {'timer_undue': 0, 'timer_regrids': 1}   # on /diagnostics
 
 
 class _SleepingExecutor:

@@ -102,3 +102,49 @@ def test_invalid_parameters_are_refused_with_a_reason():
         code = sim.wait(30.0)
         out = sim.output()
     assert code == 2 and 'initial_position' in out, out
+
+
+@pytest.mark.ros
+def test_the_tick_takes_the_commands_each_held_from_its_arrival():
+    """No callback per command: the tick takes them, held from the DDS reception (wall clock)."""
+    import time
+
+    import rclpy
+    from rclpy.time import Time
+
+    from ppts_teleop.nodes.scara_sim import ScaraSim
+
+    rclpy.init()
+    sim = ScaraSim()
+    try:
+        assert sim.command_sub is not None and sim.command_sub not in sim.subscriptions
+        pub = sim.create_publisher(Float64MultiArray, 'effort_controller/commands', 10)
+        deadline = time.monotonic() + 10.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        sent = []
+        for k in range(2):
+            sent.append(time.time_ns())
+            pub.publish(Float64MultiArray(data=[1.0 + k, 0.5]))
+            time.sleep(0.05)
+        time.sleep(0.3)                   # delivered to the reader (reliable, depth 10)
+        assert sim.hardware.stats['commands_received'] == 0      # no callback ran
+        now = sim._now()
+        sim.take_commands(now)
+        pending = list(sim.hardware.pending)
+        assert [data.tolist() for _, data in pending] == [[1.0, 0.5], [2.0, 0.5]]
+        for (arrival, _), published in zip(pending, sent):
+            assert published * 1e-9 <= arrival <= now          # its reception, not the tick
+        assert pending[1][0] - pending[0][0] >= 0.05 - 1e-3
+        # simulated time: the reception is a wall-clock time, so the tick's time is taken
+        clock = sim.get_clock()
+        clock._set_ros_time_is_active(True)
+        clock.set_ros_time_override(Time(nanoseconds=5 * 10 ** 9, clock_type=clock.clock_type))
+        pub.publish(Float64MultiArray(data=[3.0, 0.5]))
+        time.sleep(0.3)
+        sim.take_commands(5.0)
+        assert sim.hardware.pending[-1][0] == 5.0
+        assert sim.hardware.stats['commands_received'] == 3
+    finally:
+        sim.destroy_node()
+        rclpy.try_shutdown()

@@ -54,6 +54,9 @@ def test_every_node_exits_zero_and_the_report_is_complete(demo):
     assert summary['layout'] == 'separate'
     assert summary['executor'] == 'events'
     assert summary['dds_transports'] == 'UDPv4'   # conftest: the demo's own default
+    # the remote: remote.yaml, then the demo's overlay (Girard's dynamic trigger)
+    assert summary['remote_params_files'] == ['remote.yaml', 'remote_demo.yaml']
+    assert summary['trigger'] == 'dynamic'
     assert set(summary['exit_statuses']) == SEPARATE
     assert set(summary['exit_statuses'].values()) == {0}
     for key in KEYS:
