@@ -34,7 +34,7 @@ setup: $(INSTALLED)
 build: $(STAMPS)/build
 
 # The main job: the whole teleoperation graph, recorded, with a report in report/.
-# TRIGGER=periodic|static|dynamic chooses the remote's event trigger (default: remote.yaml's);
+# TRIGGER=periodic|static|dynamic chooses the remote's event trigger (default: config/remote_demo.yaml's);
 # DEMO_ARGS adds teleop_demo options, e.g. DEMO_ARGS='--remote-param controller.budget2:=0.2'.
 demo: build
 	$(ROS_ENV) install/ppts_teleop/lib/ppts_teleop/teleop_demo --out report $(if $(TRIGGER),--trigger $(TRIGGER)) $(DEMO_ARGS)
