@@ -86,7 +86,6 @@ class ClockTimer:
         self._node.destroy_timer(self.timer)
         self.timer = None
         self._clock = clock
-        self._now_ns = self._clock_now_ns
         self.check_clock()
 
     def check_clock(self):

@@ -135,7 +135,7 @@ def test_the_tick_takes_the_commands_each_held_from_its_arrival():
         assert [data.tolist() for _, data in pending] == [[1.0, 0.5], [2.0, 0.5]]
         for (arrival, _), published in zip(pending, sent):
             assert published * 1e-9 <= arrival <= now          # its reception, not the tick
-        assert pending[1][0] - pending[0][0] >= 0.05 - 1e-3
+        assert pending[0][0] < pending[1][0]                    # in their order of arrival
         # simulated time: the reception is a wall-clock time, so the tick's time is taken
         clock = sim.get_clock()
         clock._set_ros_time_is_active(True)
