@@ -20,9 +20,18 @@ def _value(value):
 
 
 def _call(probe, client, request, process):
-    future = client.call_async(request)
-    assert wait_for(future.done, 20.0), process.output()
-    return future.result()
+    """
+    Call the service; once more if no response came within 10 s.
+
+    rmw_fastrtps drops a response when the client's response reader has not matched the
+    service within 100 ms (ros2/rmw_fastrtps#704: "failed to send response (timeout)"), which a
+    loaded machine's discovery can exceed. Every request here is idempotent.
+    """
+    for _ in range(2):
+        future = client.call_async(request)
+        if wait_for(future.done, 10.0):
+            return future.result()
+    raise AssertionError(process.output())
 
 
 def set_params(probe, node, process, **values):
